@@ -1,0 +1,78 @@
+"""The suite's ROS interface names and conventions, defined once.
+
+Every node, test, launch file and the recorder take topic names and frame
+names from here. Nothing in this module imports rclpy.
+
+Conventions (README, "Interfaces"):
+
+* ``/joint_states`` (sensor_msgs/JointState): position [rad | m], velocity
+  [rad/s | m/s], effort [N m | N] = the effort the plant actually applied
+  (after saturation) over the step that ended at the stamp.
+* ``/effort_controller/commands`` (std_msgs/Float64MultiArray): one effort per
+  joint, in joint order, as ros2_control's forward_command_controller with the
+  effort interface takes them.
+* ``/ft_sensor/wrench`` (geometry_msgs/WrenchStamped): the wrench that the
+  environment exerts ON the end-effector, at the end-effector point, expressed
+  in the base frame (``frame_id: base_link``), as a wrist F/T sensor reports it.
+  Pushing into a wall whose outward normal is -x reads force.x < 0.
+* ``/ee_pose`` (geometry_msgs/PoseStamped): the end-effector frame in base_link.
+* ``/clock`` (rosgraph_msgs/Clock): the simulation's time.
+"""
+from __future__ import annotations
+
+from typing import Optional
+
+JOINT_STATES = '/joint_states'
+EFFORT_COMMANDS = '/effort_controller/commands'
+WRENCH = '/ft_sensor/wrench'
+EE_POSE = '/ee_pose'
+CLOCK = '/clock'
+#: The controller node's state topic, relative to the node (``~/state``).
+CONTROLLER_STATE = '~/state'
+#: Optional reference topics of the controller node.
+JOINT_REFERENCE = '~/reference'
+POSITION_REFERENCE = '~/position_reference'
+FORCE_REFERENCE = '~/wrench_reference'
+
+SIMULATOR_NODE = 'simulator'
+CONTROLLER_NODE = 'controller'
+RECORDER_NODE = 'recorder'
+
+BASE_FRAME = 'base_link'
+EE_FRAME = 'ee_link'
+
+# ---------------------------------------------------------------------------
+# Lockstep tag. A controller may tag its Float64MultiArray answer with the
+# stamp of the JointState it answers, in layout.dim[0].label. forward_command_
+# controller ignores the layout, so a tagged command is still a valid
+# ros2_control command. Tagged answers are matched to their state exactly;
+# untagged answers are taken in order (README, "Lockstep protocol").
+# ---------------------------------------------------------------------------
+TAG_PREFIX = 'stamp='
+
+
+def stamp_to_ns(sec: int, nanosec: int) -> int:
+    """A builtin_interfaces/Time as integer nanoseconds."""
+    return int(sec) * 1_000_000_000 + int(nanosec)
+
+
+def ns_to_stamp(ns: int) -> tuple[int, int]:
+    """Integer nanoseconds as (sec, nanosec)."""
+    return int(ns) // 1_000_000_000, int(ns) % 1_000_000_000
+
+
+def make_tag(stamp_ns: int) -> str:
+    """The label that ties a command to the JointState stamped ``stamp_ns``."""
+    sec, nsec = ns_to_stamp(stamp_ns)
+    return f'{TAG_PREFIX}{sec}.{nsec:09d}'
+
+
+def parse_tag(label: str) -> Optional[int]:
+    """The stamp (ns) a label names, or None for a label that is no tag."""
+    if not label.startswith(TAG_PREFIX):
+        return None
+    body = label[len(TAG_PREFIX):]
+    sec, dot, nsec = body.partition('.')
+    if not dot or not sec.isdigit() or not nsec.isdigit() or len(nsec) != 9:
+        return None
+    return stamp_to_ns(int(sec), int(nsec))

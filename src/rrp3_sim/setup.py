@@ -1,0 +1,32 @@
+"""ament_python package rrp3_sim (colcon build, or pip install)."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'rrp3_sim'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
+        (f'share/{PACKAGE}', ['package.xml']),
+        (f'share/{PACKAGE}/config', glob('config/*.yaml')),
+        (f'share/{PACKAGE}/config/scenarios', glob('config/scenarios/*.yaml')),
+        (f'share/{PACKAGE}/launch', glob('launch/*.launch.py')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='rrp3 developers',
+    maintainer_email='rrp3@example.com',
+    description='RRP3 plant, simulator node, recorder, experiment runner and analysis.',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'simulator = rrp3_sim.nodes.simulator:main',
+            'rrp3-simulator = rrp3_sim.nodes.simulator:main',
+        ],
+    },
+)
