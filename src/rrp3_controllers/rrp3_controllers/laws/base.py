@@ -1,0 +1,68 @@
+"""What every control law is: a small pure class, state and reference in, effort out."""
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+from typing import Callable, ClassVar, Optional
+
+import numpy as np
+
+from ..trajectory import Constant
+
+#: t [s] -> (x_d, xd_d, xdd_d): a reference in the law's space.
+Reference = Callable[[float], tuple]
+
+JOINT = 'joint'
+TASK = 'task'
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What a law sees at one instant."""
+
+    t: float                         #: s (the JointState stamp)
+    q: np.ndarray                    #: rad | m
+    qd: np.ndarray                   #: rad/s | m/s
+    force: Optional[np.ndarray] = None
+    """N, base frame: the force the environment exerts ON the end-effector
+    (/ft_sensor/wrench), or None when no measurement has arrived."""
+
+
+@dataclass(frozen=True)
+class LawOutput:
+    """A law's effort and the quantities it regulated, for ~/state."""
+
+    effort: np.ndarray               #: N m | N, per joint
+    reference: np.ndarray
+    measurement: np.ndarray
+    error: np.ndarray                #: reference - measurement
+    force_desired: Optional[np.ndarray] = None   #: N, base frame, sensor convention
+    force_measured: Optional[np.ndarray] = None
+
+
+class ControlLaw(abc.ABC):
+    """A control law. Subclasses set the class attributes and implement compute().
+
+    ``parameters`` names the node parameters the law reads; the node validates
+    them and passes them to __init__ as keyword arguments.
+    """
+
+    name: ClassVar[str]
+    space: ClassVar[str]               #: JOINT or TASK: the space of the reference
+    parameters: ClassVar[tuple[str, ...]]
+    needs_force: ClassVar[bool] = False
+
+    def __init__(self, robot, reference: Reference | None = None) -> None:
+        self.robot = robot
+        self.reference: Reference = reference or Constant(np.zeros(3))
+
+    def set_reference(self, reference: Reference) -> None:
+        """Replace the reference (a callable t -> (x_d, xd_d, xdd_d))."""
+        self.reference = reference
+
+    def reset(self) -> None:
+        """Forget internal state (integrators); stateless laws do nothing."""
+
+    @abc.abstractmethod
+    def compute(self, m: Measurement) -> LawOutput:
+        """The effort for the measurement m."""

@@ -1,0 +1,61 @@
+"""Joint-space laws: the report's sections 5.1 and 5.2."""
+from __future__ import annotations
+
+import numpy as np
+
+from .. import validation as v
+from .base import JOINT, ControlLaw, LawOutput, Measurement
+
+
+class JointPDGravity(ControlLaw):
+    """PD control with gravity compensation in joint space (report 5.1).
+
+    u = g(q) + K_P q~ - K_D q',  q~ = q_d - q   (Siciliano et al. eq. 8.51)
+
+    K_P, K_D: diagonal, per joint [N m/rad | N/m], [N m s/rad | N s/m]. With
+    K_P, K_D > 0 the set-point is globally asymptotically stable (Lyapunov,
+    sec. 8.5.2).
+    """
+
+    name = 'joint_pd_gravity'
+    space = JOINT
+    parameters = ('kp', 'kd')
+
+    def __init__(self, robot, kp, kd, reference=None) -> None:
+        super().__init__(robot, reference)
+        self.kp = v.gains('kp', kp)
+        self.kd = v.gains('kd', kd)
+
+    def compute(self, m: Measurement) -> LawOutput:
+        qd_ref = self.reference(m.t)[0]
+        e = qd_ref - m.q
+        u = self.robot.gravity(m.q) + self.kp * e - self.kd * m.qd
+        return LawOutput(u, qd_ref, m.q, e)
+
+
+class JointInverseDynamics(ControlLaw):
+    """Inverse dynamics control in joint space (report 5.2).
+
+    u = B(q) y + C(q, q') q' + F(q') + g(q),
+    y = q''_d + K_D (q'_d - q') + K_P (q_d - q)   (Siciliano et al. 8.57, 8.58)
+
+    The nonlinear terms come from one Newton-Euler call with q'' = y. With an
+    exact model the error obeys q~'' + K_D q~' + K_P q~ = 0: K_P = w^2,
+    K_D = 2 zeta w per joint [1/s^2], [1/s].
+    """
+
+    name = 'joint_inverse_dynamics'
+    space = JOINT
+    parameters = ('kp', 'kd')
+
+    def __init__(self, robot, kp, kd, reference=None) -> None:
+        super().__init__(robot, reference)
+        self.kp = v.gains('kp', kp)
+        self.kd = v.gains('kd', kd)
+
+    def compute(self, m: Measurement) -> LawOutput:
+        q_d, qd_d, qdd_d = self.reference(m.t)
+        e = q_d - m.q
+        y = qdd_d + self.kd * (qd_d - m.qd) + self.kp * e
+        u = self.robot.inverse_dynamics(m.q, m.qd, y)
+        return LawOutput(np.asarray(u), q_d, m.q, e)

@@ -1,0 +1,306 @@
+"""The controller node: one control law between /joint_states and the effort commands.
+
+Thin wrapper: it turns messages into a Measurement, calls the law selected by
+the `controller` parameter, and publishes its effort on
+/effort_controller/commands (std_msgs/Float64MultiArray, the topic and type of
+ros2_control's forward_command_controller with the effort interface) and its
+state on ~/state (rrp3_msgs/ControllerState). It answers every JointState with
+one command, tagged with that state's stamp (README, "Lockstep protocol").
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections import OrderedDict
+from typing import Optional
+
+import numpy as np
+
+from rrp3_description import interfaces as itf
+from rrp3_description import load_robot
+from rrp3_description.resources import load_parameter_defaults, share_file
+
+from . import validation as v
+from .laws import JOINT, LAWS, ControlLaw, Measurement
+from .ros_params import (ParamSpec, ValidatedParameters, final_log, help_text,
+                         print_help_if_asked, run_node)
+from .trajectory import Constant, point_to_point
+from .validation import ParameterValueError
+
+#: Parameters every law shares.
+COMMON_SPECS = (
+    ParamSpec('controller', 'The control law: ' + ', '.join(LAWS) + '.', read_only=True),
+    ParamSpec('q_desired', 'Joint-space target [rad, m, rad] (joint-space laws).'),
+    ParamSpec('trajectory_duration', 'Seconds of a quintic move from the first measured state '
+              '(or the state at a change of target) to the target; 0 = a step.'),
+)
+#: Parameters some laws read; a law declares only those in its `parameters`.
+LAW_SPECS = {
+    'kp': ParamSpec('kp', 'Proportional gains, per joint or per axis, >= 0.'),
+    'kd': ParamSpec('kd', 'Derivative gains, per joint or per axis, >= 0.'),
+}
+
+TOPICS = f"""topics:
+  subscribes {itf.JOINT_STATES} (sensor_msgs/JointState), {itf.WRENCH} (force laws)
+             ~/reference (trajectory_msgs/JointTrajectoryPoint: a joint set-point,
+                optional velocities and accelerations)
+  publishes  {itf.EFFORT_COMMANDS} (std_msgs/Float64MultiArray)
+             ~/state (rrp3_msgs/ControllerState)
+"""
+
+
+def law_defaults() -> dict:
+    """The default gains of every law (config/law_defaults.yaml)."""
+    import yaml
+    with open(share_file('rrp3_controllers', 'config', 'law_defaults.yaml'), encoding='utf-8') as f:
+        return yaml.safe_load(f)
+
+
+def node_defaults(law_name: str) -> dict:
+    """All defaults for a node running law_name (common + that law's gains)."""
+    d = load_parameter_defaults('rrp3_controllers', 'controller.yaml')
+    d.update(law_defaults().get(law_name, {}))
+    return d
+
+
+class ControllerNode:
+    """Owns the rclpy node and the law."""
+
+    def __init__(self) -> None:
+        from rclpy.node import Node
+        from rclpy.parameter import Parameter
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from geometry_msgs.msg import WrenchStamped
+        from rrp3_msgs.msg import ControllerState
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+        from trajectory_msgs.msg import JointTrajectoryPoint
+
+        self.node = Node(itf.CONTROLLER_NODE, parameter_overrides=[
+            Parameter('use_sim_time', Parameter.Type.BOOL, True)])
+        self.log = self.node.get_logger()
+        self.robot = load_robot()
+        n = len(self.robot.joint_names)
+        self.n = n
+
+        # Which law? Read `controller` first: the other defaults depend on it.
+        common = load_parameter_defaults('rrp3_controllers', 'controller.yaml')
+        name = self.node.declare_parameter('controller', common['controller']).value
+        self.node.undeclare_parameter('controller')
+        self.law_cls = LAWS.get(name)
+        if self.law_cls is None:
+            raise ParameterValueError(
+                f'controller: unknown law {name!r}; valid: {", ".join(LAWS)}')
+        specs = COMMON_SPECS + tuple(LAW_SPECS[p] for p in self.law_cls.parameters)
+        self.law: Optional[ControlLaw] = None
+        self.params = ValidatedParameters(self.node, node_defaults(name), specs,
+                                          self._build, self._apply)
+        self.law = self.params.settings['law']
+
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub_cmd = self.node.create_publisher(Float64MultiArray, itf.EFFORT_COMMANDS, qos)
+        self.pub_state = self.node.create_publisher(ControllerState, itf.CONTROLLER_STATE, qos)
+        # The wrench subscription is created first: when a wrench and the
+        # JointState of the same step are both waiting, the wrench is taken first.
+        self.wrenches: OrderedDict[int, np.ndarray] = OrderedDict()
+        self.synced = False           # wrench stamps equal joint-state stamps (simulation)
+        self.pending = None           # a JointState waiting for the wrench of its stamp
+        if self.law_cls.needs_force:
+            self.node.create_subscription(WrenchStamped, itf.WRENCH, self._on_wrench, qos)
+        self.node.create_subscription(JointState, itf.JOINT_STATES, self._on_joint_state, qos)
+        self.node.create_subscription(JointTrajectoryPoint, itf.JOINT_REFERENCE,
+                                      self._on_joint_reference, qos)
+        self._Float64MultiArray, self._Dim = Float64MultiArray, MultiArrayDimension
+        self._ControllerState = ControllerState
+        self.index: Optional[list[int]] = None     # joint order of incoming JointStates
+        self.t_last: Optional[float] = None
+        self.q_last: Optional[np.ndarray] = None
+        self.restart_trajectory = True
+        self.rejected = 0
+        self._last_log: dict[str, float] = {}
+        self.answered = 0
+        self.log.info(f'controller: {name}, ' + ', '.join(
+            f'{k} = {np.asarray(self.params.values[k]).tolist()}' for k in self.law_cls.parameters))
+
+    # -- parameters ------------------------------------------------------
+    def _build(self, p: dict) -> dict:
+        kwargs = {k: p[k] for k in self.law_cls.parameters}
+        law = self.law_cls(self.robot, **kwargs)
+        return {
+            'law': law,
+            'q_desired': v.vector('q_desired', p['q_desired'], self.n),
+            'trajectory_duration': v.scalar('trajectory_duration', p['trajectory_duration'],
+                                            minimum=0.0),
+        }
+
+    def _apply(self, settings: dict) -> None:
+        old = self.law
+        self.law = settings['law']
+        if old is not None:
+            self.law.set_reference(old.reference)
+        self.restart_trajectory = True     # a new target: move there from where we are
+
+    # -- helpers ---------------------------------------------------------
+    def _throttled(self, key: str, text: str, level: str = 'warning', period: float = 2.0) -> None:
+        now = time.monotonic()
+        if now - self._last_log.get(key, -math.inf) >= period:
+            self._last_log[key] = now
+            getattr(self.log, level)(text)
+
+    def _reject(self, what: str, why: str) -> None:
+        self.rejected += 1
+        self._throttled('reject-' + what, f'rejected {what} ({self.rejected} so far): {why}')
+
+    def _joint_index(self, names) -> Optional[list[int]]:
+        if not names:
+            return list(range(self.n))
+        try:
+            return [list(names).index(j) for j in self.robot.joint_names]
+        except ValueError:
+            return None
+
+    # -- references ------------------------------------------------------
+    def _on_joint_reference(self, msg) -> None:
+        try:
+            q = v.vector('reference positions', msg.positions, self.n)
+            qd = (v.vector('reference velocities', msg.velocities, self.n)
+                  if len(msg.velocities) else np.zeros(self.n))
+            qdd = (v.vector('reference accelerations', msg.accelerations, self.n)
+                   if len(msg.accelerations) else np.zeros(self.n))
+        except ParameterValueError as e:
+            self._reject('reference', str(e))
+            return
+        if self.law.space != JOINT:
+            self._reject('reference', f'{self.law.name} takes a task-space reference')
+            return
+        self.law.set_reference(lambda t, q=q, qd=qd, qdd=qdd: (q, qd, qdd))
+        self.restart_trajectory = False
+
+    def _start_trajectory(self, t: float, q: np.ndarray) -> None:
+        s = self.params.settings
+        if self.law.space == JOINT:
+            self.law.set_reference(point_to_point(q, s['q_desired'], t, s['trajectory_duration']))
+        self.restart_trajectory = False
+
+    # -- measurements ----------------------------------------------------
+    def _on_wrench(self, msg) -> None:
+        f = msg.wrench.force
+        force = np.array((f.x, f.y, f.z))
+        if not np.all(np.isfinite(force)):
+            self._reject('wrench', f'non-finite force {force.tolist()}')
+            return
+        stamp = itf.stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+        self.wrenches[stamp] = force
+        while len(self.wrenches) > 64:
+            self.wrenches.popitem(last=False)
+        if self.pending is not None and self.pending[0] == stamp:
+            _, msg_js = self.pending
+            self.pending = None
+            self._control(msg_js, force)
+
+    def _force_for(self, stamp: int, msg) -> Optional[np.ndarray]:
+        """The wrench of this step (simulation: equal stamps) or the latest (a real robot)."""
+        f = self.wrenches.get(stamp)
+        if f is not None:
+            self.synced = True
+            return f
+        if self.synced:
+            self.pending = (stamp, msg)     # its wrench is on the way
+            return None
+        if self.wrenches:
+            return next(reversed(self.wrenches.values()))
+        self._throttled('no-wrench', f'{self.law.name} waits for a force measurement on '
+                        f'{itf.WRENCH}; no command is sent until one arrives', 'info')
+        return None
+
+    def _on_joint_state(self, msg) -> None:
+        force = None
+        if self.law_cls.needs_force:
+            stamp = itf.stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+            force = self._force_for(stamp, msg)
+            if force is None:
+                return
+        self._control(msg, force)
+
+    def _control(self, msg, force) -> None:
+        idx = self._joint_index(msg.name)
+        if idx is None:
+            self._reject('joint state', f'names {list(msg.name)} lack some of '
+                         f'{list(self.robot.joint_names)}')
+            return
+        if len(msg.position) < max(idx) + 1 or len(msg.velocity) < max(idx) + 1:
+            self._reject('joint state', f'needs position and velocity for {self.n} joints, got '
+                         f'{len(msg.position)} positions, {len(msg.velocity)} velocities')
+            return
+        q = np.array([msg.position[i] for i in idx])
+        qd = np.array([msg.velocity[i] for i in idx])
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+            self._reject('joint state', f'non-finite q = {q.tolist()}, qd = {qd.tolist()}')
+            return
+        stamp = msg.header.stamp
+        t = stamp.sec + stamp.nanosec * 1e-9
+        if self.restart_trajectory:
+            self._start_trajectory(t, q)
+        out = self.law.compute(Measurement(t, q, qd, force))
+        u = np.asarray(out.effort, dtype=float)
+        if not np.all(np.isfinite(u)):
+            self._throttled('nan', f'{self.law.name} produced a non-finite effort at t = {t:.4f} s '
+                            f'(q = {q.tolist()}); not sent', 'error')
+            return
+        cmd = self._Float64MultiArray()
+        cmd.layout.dim = [self._Dim(label=itf.make_tag(itf.stamp_to_ns(stamp.sec, stamp.nanosec)),
+                                    size=self.n, stride=self.n)]
+        cmd.data = u.tolist()
+        self.pub_cmd.publish(cmd)
+        self.answered += 1
+        st = self._ControllerState()
+        st.header.stamp = stamp
+        st.header.frame_id = '' if self.law.space == JOINT else itf.BASE_FRAME
+        st.controller = self.law.name
+        st.space = st.SPACE_JOINT if self.law.space == JOINT else st.SPACE_TASK
+        st.reference = np.asarray(out.reference, dtype=float).tolist()
+        st.measurement = np.asarray(out.measurement, dtype=float).tolist()
+        st.error = np.asarray(out.error, dtype=float).tolist()
+        st.effort = cmd.data
+        if out.force_desired is not None:
+            st.force_valid = True
+            fd, fm = out.force_desired, out.force_measured
+            st.force_desired.x, st.force_desired.y, st.force_desired.z = map(float, fd)
+            st.force_measured.x, st.force_measured.y, st.force_measured.z = map(float, fm)
+        self.pub_state.publish(st)
+
+    def close(self) -> None:
+        final_log(self.node.get_name(), f'controller: answered {self.answered} joint states, '
+                  f'rejected {self.rejected} messages')
+
+    def destroy_node(self) -> None:
+        self.node.destroy_node()
+
+
+def _help() -> str:
+    lines = [help_text('controller', __doc__.split('\n\n')[0].strip(),
+                       node_defaults('joint_pd_gravity'), COMMON_SPECS, TOPICS)]
+    lines.append('laws and their parameters (defaults from law_defaults.yaml):')
+    defaults = law_defaults()
+    for name, law in LAWS.items():
+        doc = (law.__doc__ or '').strip().split('\n')[0]
+        lines.append(f'  {name}: {doc}')
+        for p in law.parameters:
+            lines.append(f'      {p} = {defaults.get(name, {}).get(p)!r}  ({LAW_SPECS[p].description})')
+    return '\n'.join(lines) + '\n'
+
+
+def main(args=None) -> int:
+    argv = sys.argv if args is None else args
+    print_help_if_asked(argv, _help)
+
+    def spin(c):
+        import rclpy
+        rclpy.spin(c.node)
+
+    return run_node(ControllerNode, spin, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

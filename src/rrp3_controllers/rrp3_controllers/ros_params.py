@@ -1,0 +1,153 @@
+"""Node parameters: declared from the packaged defaults YAML, validated when set.
+
+The thin ROS layer shared by the suite's nodes. A node lists its parameters as
+ParamSpec (name, description, read-only or not); their defaults come from the
+package's ``config/<node>.yaml`` (the one place they are written). Every value,
+at start and on every later set, goes through the node's ``build`` function,
+which turns the whole parameter set into the node's settings or raises
+ParameterValueError; a rejected set is answered with that reason and changes
+nothing.
+"""
+from __future__ import annotations
+
+import sys
+import textwrap
+import time
+from dataclasses import dataclass
+from typing import Callable, Generic, Iterable, Optional, TypeVar
+
+from .validation import ParameterValueError
+
+T = TypeVar('T')
+
+#: Parameters that rclpy itself declares or that the ROS tooling sets.
+_BUILTIN = ('use_sim_time', 'start_type_description_service')
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One parameter of a node."""
+
+    name: str
+    description: str
+    read_only: bool = False
+
+
+def help_text(executable: str, summary: str, defaults: dict,
+              specs: Iterable[ParamSpec], topics: str) -> str:
+    """The text of ``<executable> --help``."""
+    lines = [f'usage: {executable} [--help] [--ros-args -p NAME:=VALUE ... '
+             f'--params-file FILE]', '', summary, '', 'parameters (default):']
+    for s in specs:
+        ro = ' [read-only]' if s.read_only else ''
+        lines.append(f'  {s.name} ({defaults[s.name]!r}){ro}')
+        lines.extend(textwrap.wrap(s.description, 74, initial_indent='      ',
+                                   subsequent_indent='      '))
+    lines += ['', topics.rstrip(), '']
+    return '\n'.join(lines)
+
+
+def print_help_if_asked(argv: list[str], text: Callable[[], str]) -> None:
+    """Print text() and exit 0 when -h/--help comes before any --ros-args."""
+    args = argv[1:]
+    if '--ros-args' in args:
+        args = args[:args.index('--ros-args')]
+    if '-h' in args or '--help' in args:
+        sys.stdout.write(text())
+        raise SystemExit(0)
+
+
+class ValidatedParameters(Generic[T]):
+    """Declares a node's parameters and keeps its settings valid.
+
+    build(values) -> settings must raise ParameterValueError for an invalid set.
+    on_change(settings) is called after an accepted runtime change.
+    """
+
+    def __init__(self, node, defaults: dict, specs: Iterable[ParamSpec],
+                 build: Callable[[dict], T],
+                 on_change: Optional[Callable[[T], None]] = None) -> None:
+        from rcl_interfaces.msg import ParameterDescriptor
+
+        self._node = node
+        self._specs = {s.name: s for s in specs}
+        missing = set(self._specs) - set(defaults)
+        if missing:
+            raise KeyError(f'no default for parameters {sorted(missing)}')
+        self._build = build
+        self._on_change = on_change
+        for name, spec in self._specs.items():
+            node.declare_parameter(name, defaults[name], ParameterDescriptor(
+                description=spec.description, read_only=spec.read_only,
+                dynamic_typing=True))
+        self._warn_unknown()
+        self.values = {n: node.get_parameter(n).value for n in self._specs}
+        self.settings: T = build(dict(self.values))   # may raise ParameterValueError
+        node.add_on_set_parameters_callback(self._on_set)
+
+    def _warn_unknown(self) -> None:
+        overrides = getattr(self._node, '_parameter_overrides', {}) or {}
+        for name in overrides:
+            if name not in self._specs and name not in _BUILTIN and not name.startswith('qos_overrides.'):
+                self._node.get_logger().warning(
+                    f'ignoring unknown parameter "{name}"; valid ones: '
+                    + ', '.join(sorted(self._specs)))
+
+    def _on_set(self, params):
+        from rcl_interfaces.msg import SetParametersResult
+
+        candidate = dict(self.values)
+        for p in params:
+            if p.name not in self._specs:
+                continue
+            candidate[p.name] = p.value
+        try:
+            settings = self._build(candidate)
+        except ParameterValueError as e:
+            self._node.get_logger().warning(f'parameter change rejected: {e}')
+            return SetParametersResult(successful=False, reason=str(e))
+        self.values, self.settings = candidate, settings
+        if self._on_change is not None:
+            self._on_change(settings)
+        return SetParametersResult(successful=True)
+
+
+def run_node(make_node: Callable[[], object], spin: Callable[[object], None],
+             args=None) -> int:
+    """rclpy.init, make the node, spin it; a clean exit on Ctrl-C or SIGTERM.
+
+    An invalid parameter at start is printed with its reason and gives exit
+    status 2.
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = make_node()
+        spin(node)
+    except ParameterValueError as e:
+        print(f'[ERROR] invalid parameter: {e}', file=sys.stderr, flush=True)
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            close = getattr(node, 'close', None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code
+
+
+def final_log(name: str, text: str) -> None:
+    """Log a node's closing summary, also after Ctrl-C shut its context down.
+
+    The node's logger would try to publish on /rosout through the dead
+    context, so this prints, in the format of the console log.
+    """
+    print(f'[INFO] [{time.time():.9f}] [{name}]: {text}', file=sys.stderr, flush=True)

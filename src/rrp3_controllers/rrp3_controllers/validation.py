@@ -1,0 +1,72 @@
+"""Checks of parameter values, shared by the laws and the nodes.
+
+Each check raises ParameterValueError whose message names the parameter, the
+value and what was expected, so a node can refuse a bad value with a reason.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+
+class ParameterValueError(ValueError):
+    """A parameter value is invalid; str() names the parameter and the reason."""
+
+
+def vector(name: str, value, n: int = 3, minimum: float | None = None,
+           positive: bool = False) -> np.ndarray:
+    """value as a float array of length n, finite, optionally >= minimum or > 0."""
+    try:
+        v = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ParameterValueError(f'{name} must be {n} numbers, got {value!r}') from None
+    if v.shape != (n,):
+        raise ParameterValueError(f'{name} must have {n} values, got {len(v)}: {v.tolist()}')
+    if not np.all(np.isfinite(v)):
+        raise ParameterValueError(f'{name} must be finite, got {v.tolist()}')
+    if minimum is not None and np.any(v < minimum):
+        raise ParameterValueError(f'{name} must be >= {minimum}, got {v.tolist()}')
+    if positive and np.any(v <= 0.0):
+        raise ParameterValueError(f'{name} must be > 0, got {v.tolist()}')
+    return v
+
+
+def gains(name: str, value, n: int = 3) -> np.ndarray:
+    """A per-joint (or per-axis) gain vector: n finite values >= 0."""
+    return vector(name, value, n, minimum=0.0)
+
+
+def scalar(name: str, value, minimum: float | None = None, positive: bool = False) -> float:
+    """A finite float, optionally >= minimum or > 0."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ParameterValueError(f'{name} must be a number, got {value!r}') from None
+    if not math.isfinite(x):
+        raise ParameterValueError(f'{name} must be finite, got {x}')
+    if minimum is not None and x < minimum:
+        raise ParameterValueError(f'{name} must be >= {minimum}, got {x}')
+    if positive and x <= 0.0:
+        raise ParameterValueError(f'{name} must be > 0, got {x}')
+    return x
+
+
+def choice(name: str, value: str, options: Sequence[str]) -> str:
+    """value, which must be one of options."""
+    if value not in options:
+        raise ParameterValueError(
+            f'{name} must be one of {", ".join(options)}; got {value!r}')
+    return value
+
+
+def rotation(name: str, value) -> np.ndarray:
+    """A rotation matrix from 9 numbers (row-major), checked orthonormal, det +1."""
+    v = vector(name, value, 9)
+    r = v.reshape(3, 3)
+    if not np.allclose(r @ r.T, np.eye(3), atol=1e-6) or np.linalg.det(r) < 0.0:
+        raise ParameterValueError(
+            f'{name} must be a rotation matrix (9 numbers, row-major, orthonormal, '
+            f'det +1), got {v.tolist()}')
+    return r

@@ -1,0 +1,1 @@
+"""The ROS 2 nodes of rrp3_sim: thin wrappers around the library."""

@@ -1,0 +1,464 @@
+"""The simulator node: the plant behind ROS 2 topics.
+
+Thin wrapper: messages, parameters and time are decided here; the dynamics are
+rrp3_sim.plant. Publishes /joint_states, /ft_sensor/wrench, /ee_pose and
+/clock; subscribes to /effort_controller/commands. Two modes:
+
+* realtime: steps at `rate` against the wall clock and holds the latest valid
+  command (zero-order hold); a watchdog applies the safe effort when no valid
+  command came for `command_timeout` seconds of sim time.
+* lockstep: publishes the state of step k, waits for the command that answers
+  it, then steps. Stepping starts only once a controller has answered; a
+  controller that goes silent for `lockstep_timeout` wall seconds gets the
+  safe effort until it answers again. See the README, "Lockstep protocol".
+"""
+from __future__ import annotations
+
+import array
+import math
+import sys
+import time
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from rrp3_controllers import validation as v
+from rrp3_controllers.ros_params import (ParamSpec, ValidatedParameters, final_log, help_text,
+                                         print_help_if_asked, run_node)
+from rrp3_controllers.validation import ParameterValueError
+from rrp3_description import interfaces as itf
+from rrp3_description import load_robot
+from rrp3_description.resources import load_parameter_defaults
+
+from ..plant import INTEGRATORS, Plant, PlantDiverged, PlantError, step_ns_for_rate
+from ..sensor import ForceSensor
+from ..wall import Wall, WallError
+
+MODES = ('realtime', 'lockstep')
+SAFE_EFFORTS = ('gravity_hold', 'zero')
+
+SPECS = (
+    ParamSpec('rate', 'Integration rate [Hz]; the step is 1/rate.', read_only=True),
+    ParamSpec('mode', 'realtime (wall-clock paced, zero-order hold) or lockstep '
+              '(one step per answered state, deterministic).', read_only=True),
+    ParamSpec('integrator', 'rk4 or semi_implicit_euler.', read_only=True),
+    ParamSpec('initial_positions', 'q at t = 0 [rad, m, rad]; inside the joint limits.',
+              read_only=True),
+    ParamSpec('initial_velocities', 'qd at t = 0 [rad/s, m/s, rad/s].', read_only=True),
+    ParamSpec('robot_description_file', 'Robot YAML; empty = the packaged robot.yaml.',
+              read_only=True),
+    ParamSpec('command_timeout', 'Sim-time seconds without a valid command after which '
+              'the safe effort is applied (realtime mode).'),
+    ParamSpec('lockstep_timeout', 'Wall seconds the lockstep simulator waits for an answer '
+              'before it applies the safe effort and steps on.'),
+    ParamSpec('real_time_factor', 'Lockstep pace: 0 = as fast as possible, 1 = real time.'),
+    ParamSpec('safe_effort', 'Effort without a valid command: gravity_hold '
+              '(g(q) - safe_damping * qd) or zero.'),
+    ParamSpec('safe_damping', 'Damping of gravity_hold per joint [N m s/rad | N s/m], >= 0.'),
+    ParamSpec('friction_viscous', 'Viscous friction per joint [N m s/rad | N s/m], >= 0; '
+              '[-1.0] keeps the robot description\'s.'),
+    ParamSpec('wall.enabled', 'Simulate the elastic wall.'),
+    ParamSpec('wall.point', 'A point of the wall plane [m, base frame].'),
+    ParamSpec('wall.normal', 'Normal of the plane, out of the wall into the free side; non-zero.'),
+    ParamSpec('wall.stiffness', 'Wall stiffness [N/m], >= 0.'),
+    ParamSpec('wall.damping', 'Wall damping [N s/m], >= 0.'),
+    ParamSpec('ft_sensor.noise_std', 'Gaussian noise on each force component [N], >= 0.'),
+    ParamSpec('ft_sensor.filter_cutoff', 'First-order low-pass of the F/T reading [Hz]; 0 = off.'),
+    ParamSpec('ft_sensor.seed', 'Seed of the sensor noise.'),
+)
+
+TOPICS = f"""topics:
+  publishes  {itf.JOINT_STATES} (sensor_msgs/JointState)
+             {itf.WRENCH} (geometry_msgs/WrenchStamped, the environment's wrench on the
+                end-effector, base frame, frame_id {itf.BASE_FRAME})
+             {itf.EE_POSE} (geometry_msgs/PoseStamped), {itf.CLOCK} (rosgraph_msgs/Clock)
+  subscribes {itf.EFFORT_COMMANDS} (std_msgs/Float64MultiArray, one effort per joint)
+"""
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """The simulator's parameters, validated."""
+
+    step_ns: int
+    mode: str
+    integrator: str
+    q0: np.ndarray
+    qd0: np.ndarray
+    robot_file: str
+    command_timeout: float
+    lockstep_timeout: float
+    real_time_factor: float
+    safe_effort: str
+    safe_damping: np.ndarray
+    friction_viscous: Optional[np.ndarray]
+    wall: Optional[Wall]
+    noise_std: float
+    filter_cutoff: float
+    seed: int
+
+
+def build_settings(p: dict) -> SimSettings:
+    """Validate a full parameter set (dotted names) into SimSettings."""
+    try:
+        step_ns = step_ns_for_rate(v.scalar('rate', p['rate'], positive=True))
+    except PlantError as e:
+        raise ParameterValueError(str(e)) from None
+    friction = v.vector('friction_viscous', p['friction_viscous'], n=len(p['friction_viscous']))
+    if friction.tolist() == [-1.0]:
+        friction = None
+    else:
+        friction = v.vector('friction_viscous', friction, 3, minimum=0.0)
+    wall = None
+    if bool(p['wall.enabled']):
+        try:
+            wall = Wall(tuple(v.vector('wall.point', p['wall.point'])),
+                        tuple(v.vector('wall.normal', p['wall.normal'])),
+                        v.scalar('wall.stiffness', p['wall.stiffness']),
+                        v.scalar('wall.damping', p['wall.damping']))
+        except WallError as e:
+            raise ParameterValueError(str(e)) from None
+    seed = p['ft_sensor.seed']
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ParameterValueError(f'ft_sensor.seed must be an integer >= 0, got {seed!r}')
+    return SimSettings(
+        step_ns=step_ns,
+        mode=v.choice('mode', p['mode'], MODES),
+        integrator=v.choice('integrator', p['integrator'], INTEGRATORS),
+        q0=v.vector('initial_positions', p['initial_positions']),
+        qd0=v.vector('initial_velocities', p['initial_velocities']),
+        robot_file=str(p['robot_description_file']),
+        command_timeout=v.scalar('command_timeout', p['command_timeout'], positive=True),
+        lockstep_timeout=v.scalar('lockstep_timeout', p['lockstep_timeout'], positive=True),
+        real_time_factor=v.scalar('real_time_factor', p['real_time_factor'], minimum=0.0),
+        safe_effort=v.choice('safe_effort', p['safe_effort'], SAFE_EFFORTS),
+        safe_damping=v.gains('safe_damping', p['safe_damping']),
+        friction_viscous=friction,
+        wall=wall,
+        noise_std=v.scalar('ft_sensor.noise_std', p['ft_sensor.noise_std'], minimum=0.0),
+        filter_cutoff=v.scalar('ft_sensor.filter_cutoff', p['ft_sensor.filter_cutoff'], minimum=0.0),
+        seed=seed,
+    )
+
+
+class SimulatorNode:
+    """Owns the rclpy node, the plant and the stepping loop (run())."""
+
+    def __init__(self) -> None:
+        from rclpy.node import Node
+        from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+        from geometry_msgs.msg import PoseStamped, WrenchStamped
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray
+
+        self.node = Node(itf.SIMULATOR_NODE)
+        self.log = self.node.get_logger()
+        defaults = load_parameter_defaults('rrp3_sim', 'simulator.yaml')
+        self.params = ValidatedParameters(self.node, defaults, SPECS, build_settings,
+                                          self._apply_runtime)
+        s = self.params.settings
+        try:
+            robot = load_robot(s.robot_file or None)
+        except (OSError, ValueError) as e:
+            raise ParameterValueError(f'robot_description_file: {e}') from None
+        self.robot0 = robot
+        try:
+            self.plant = Plant(self._robot_for(s), s.step_ns, s.integrator, s.wall, s.q0, s.qd0)
+        except PlantError as e:
+            raise ParameterValueError(str(e)) from None
+        self.sensor = ForceSensor(self.plant.h, s.noise_std, s.filter_cutoff, s.seed)
+        self.n = len(robot.joint_names)
+
+        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                              history=HistoryPolicy.KEEP_LAST)
+        self._JointState, self._Clock = JointState, Clock
+        self.pub_js = self.node.create_publisher(JointState, itf.JOINT_STATES, reliable)
+        self.pub_wrench = self.node.create_publisher(WrenchStamped, itf.WRENCH, reliable)
+        self.pub_pose = self.node.create_publisher(PoseStamped, itf.EE_POSE, reliable)
+        self.pub_clock = self.node.create_publisher(Clock, itf.CLOCK, reliable)
+        self.sub_cmd = self.node.create_subscription(
+            Float64MultiArray, itf.EFFORT_COMMANDS, self._on_command, reliable)
+
+        # Reused messages: only the numbers change from step to step.
+        self.msg_js = JointState()
+        self.msg_js.name = list(robot.joint_names)
+        self.msg_js.header.frame_id = ''
+        self.msg_wrench = WrenchStamped()
+        self.msg_wrench.header.frame_id = itf.BASE_FRAME
+        self.msg_pose = PoseStamped()
+        self.msg_pose.header.frame_id = itf.BASE_FRAME
+        self.msg_clock = Clock()
+
+        # Command bookkeeping.
+        self.cmd: Optional[np.ndarray] = None      # the latest valid command
+        self.cmd_step = -1                         # the step it answered / arrived at
+        self.fresh = False                         # a valid command since the last step
+        self.awaiting_ns: Optional[int] = None     # lockstep: stamp we wait an answer for
+        self.answered = False
+        self.rejected = 0
+        self.stale = 0
+        self.accepted = 0
+        self._last_reject_log = -math.inf
+        self.diverged = False
+        self.steps_without_fresh = 0
+        self.periods_ns: list[int] = []
+        self.log.info(
+            f'simulator: {s.mode} at {1e9 / s.step_ns:g} Hz ({s.integrator}), '
+            f'q0 = {s.q0.tolist()}, wall {"on: " + str(s.wall) if s.wall else "off"}')
+
+    # -- parameters ------------------------------------------------------
+    def _robot_for(self, s: SimSettings):
+        if s.friction_viscous is None:
+            return self.robot0
+        return self.robot0.with_friction(viscous=s.friction_viscous)
+
+    def _apply_runtime(self, s: SimSettings) -> None:
+        self.plant.robot = self._robot_for(s)
+        self.plant.wall = s.wall
+        self.sensor = ForceSensor(self.plant.h, s.noise_std, s.filter_cutoff, s.seed)
+
+    # -- commands --------------------------------------------------------
+    def _reject(self, why: str) -> None:
+        self.rejected += 1
+        now = time.monotonic()
+        if now - self._last_reject_log > 1.0:
+            self._last_reject_log = now
+            self.log.warning(f'rejected command ({self.rejected} so far): {why}; '
+                             'keeping the last valid command or the safe effort')
+
+    def _on_command(self, msg) -> None:
+        data = msg.data
+        if len(data) != self.n:
+            self._reject(f'{len(data)} values, expected {self.n} (one per joint: '
+                         f'{", ".join(self.robot0.joint_names)})')
+            return
+        u = np.array(data, dtype=float)
+        if not np.all(np.isfinite(u)):
+            self._reject(f'non-finite value in {u.tolist()}')
+            return
+        if self.params.settings.mode == 'lockstep':
+            tag = itf.parse_tag(msg.layout.dim[0].label) if msg.layout.dim else None
+            if self.awaiting_ns is None or self.answered or (
+                    tag is not None and tag != self.awaiting_ns):
+                self.stale += 1      # a duplicate, or an answer to an older state
+                return
+        self.cmd = u
+        self.cmd_step = self.plant.k
+        self.fresh = True
+        self.answered = True
+        self.accepted += 1
+
+    def safe_effort(self) -> np.ndarray:
+        s = self.params.settings
+        if s.safe_effort == 'zero':
+            return np.zeros(self.n)
+        return self.plant.robot.gravity(self.plant.q) - s.safe_damping * self.plant.qd
+
+    # -- publishing ------------------------------------------------------
+    def publish(self) -> None:
+        p = self.plant
+        sec, nsec = itf.ns_to_stamp(p.t_ns)
+        js = self.msg_js
+        js.header.stamp.sec, js.header.stamp.nanosec = sec, nsec
+        js.position = array.array('d', p.q.tolist())
+        js.velocity = array.array('d', p.qd.tolist())
+        js.effort = array.array('d', p.effort.tolist())
+        # Publish the wrench, pose and clock first: a lockstep controller
+        # answers the JointState, and must find the wrench of that step there.
+        f = self.sensor.measure(p.contact_force)
+        w = self.msg_wrench
+        w.header.stamp = js.header.stamp
+        w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = float(f[0]), float(f[1]), float(f[2])
+        self.pub_wrench.publish(w)
+        T = p.robot.fk(p.q)
+        ps = self.msg_pose
+        ps.header.stamp = js.header.stamp
+        ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = (
+            float(T[0, 3]), float(T[1, 3]), float(T[2, 3]))
+        qx, qy, qz, qw = quaternion(T)
+        o = ps.pose.orientation
+        o.x, o.y, o.z, o.w = qx, qy, qz, qw
+        self.pub_pose.publish(ps)
+        self.msg_clock.clock = js.header.stamp
+        self.pub_clock.publish(self.msg_clock)
+        self.pub_js.publish(js)
+
+    # -- stepping --------------------------------------------------------
+    def _step(self, u: np.ndarray) -> None:
+        try:
+            self.plant.step(u)
+        except PlantDiverged as e:
+            self.diverged = True
+            self.log.error(f'integration diverged, stepping stopped (last finite state kept): {e}')
+        self.fresh = False
+
+    def run(self, executor) -> None:
+        if self.params.settings.mode == 'lockstep':
+            self._run_lockstep(executor)
+        else:
+            self._run_realtime(executor)
+
+    def _hold_after_divergence(self, executor) -> None:
+        """Keep the node up (parameters, last state) after a divergence."""
+        import rclpy
+        while rclpy.ok():
+            self.publish()
+            executor.spin_once(timeout_sec=1.0)
+
+    def _run_realtime(self, executor) -> None:
+        import rclpy
+        s = self.params.settings
+        period = s.step_ns
+        warned = False
+        next_t = time.perf_counter_ns()
+        last = None
+        while rclpy.ok() and not self.diverged:
+            start = time.perf_counter_ns()
+            if last is not None:
+                self.periods_ns.append(start - last)
+            last = start
+            self.publish()
+            next_t += period
+            while True:
+                remaining = next_t - time.perf_counter_ns()
+                if remaining <= 0:
+                    break
+                executor.spin_once(timeout_sec=remaining * 1e-9)
+            s = self.params.settings
+            age = (self.plant.k - self.cmd_step) * self.plant.h
+            if self.cmd is not None and age <= s.command_timeout:
+                u = self.cmd
+                if warned:
+                    self.log.info('commands are back: applying them again')
+                    warned = False
+            else:
+                u = self.safe_effort()
+                if not warned:
+                    self.log.warning(
+                        f'no valid command on {itf.EFFORT_COMMANDS} for {s.command_timeout} s '
+                        f'of sim time: applying the safe effort ({s.safe_effort})')
+                    warned = True
+            if not self.fresh:
+                self.steps_without_fresh += 1
+            self._step(u)
+            if next_t < time.perf_counter_ns() - 100 * period:
+                next_t = time.perf_counter_ns()   # far behind (e.g. suspended): do not race
+        if self.diverged:
+            self._hold_after_divergence(executor)
+
+    def _wait_answer(self, executor, timeout_s: float, republish_s: Optional[float]) -> bool:
+        """Spin until the awaited answer arrives or timeout_s (wall) passes."""
+        t0 = time.monotonic()
+        deadline = t0 + timeout_s
+        next_republish = t0 + republish_s if republish_s else math.inf
+        while not self.answered:
+            now = time.monotonic()
+            if now >= deadline:
+                return False
+            if now >= next_republish:
+                self.publish()        # the same state again: nobody may have heard it
+                next_republish = now + republish_s
+            executor.spin_once(timeout_sec=min(deadline, next_republish) - now)
+        return True
+
+    def _run_lockstep(self, executor) -> None:
+        import rclpy
+        log = self.log
+        # Start: publish state 0 until a controller has answered it.
+        self.awaiting_ns, self.answered = self.plant.t_ns, False
+        log.info(f'lockstep: waiting for a controller to answer {itf.JOINT_STATES} '
+                 f'on {itf.EFFORT_COMMANDS}')
+        self.publish()
+        waited = 0.0
+        while rclpy.ok() and not self._wait_answer(executor, 5.0, 0.25):
+            waited += 5.0
+            log.info(f'lockstep: still waiting for a controller ({waited:.0f} s)')
+        log.info('lockstep: controller answered; stepping')
+        silent = False
+        pace_t = time.perf_counter_ns()
+        while rclpy.ok() and not self.diverged:
+            s = self.params.settings
+            if self.answered:
+                u = self.cmd
+                if silent:
+                    log.info('lockstep: the controller answers again; back to lockstep')
+                    silent = False
+            else:
+                u = self.safe_effort()
+                self.steps_without_fresh += 1
+                if not silent:
+                    log.warning(
+                        f'lockstep: no answer within lockstep_timeout = {s.lockstep_timeout} s; '
+                        f'applying the safe effort ({s.safe_effort}) and stepping on at the '
+                        'real-time rate until the controller answers')
+                    silent = True
+            self._step(u)
+            if s.real_time_factor > 0.0:
+                pace_t += int(self.plant.step_ns / s.real_time_factor)
+                while time.perf_counter_ns() < pace_t:
+                    executor.spin_once(timeout_sec=(pace_t - time.perf_counter_ns()) * 1e-9)
+            self.awaiting_ns, self.answered = self.plant.t_ns, False
+            self.publish()
+            timeout = self.plant.h if silent else s.lockstep_timeout
+            self._wait_answer(executor, timeout, None)
+        if self.diverged:
+            self._hold_after_divergence(executor)
+
+    def close(self) -> None:
+        s = self.params.settings
+        msg = (f'simulator: stopped at t = {self.plant.t:.3f} s after {self.plant.k} steps; '
+               f'commands accepted {self.accepted}, rejected {self.rejected}, '
+               f'stale/duplicate {self.stale}, steps without a fresh command '
+               f'{self.steps_without_fresh}')
+        if s.mode == 'realtime' and self.periods_ns:
+            per = np.array(self.periods_ns) * 1e-6
+            msg += (f'; loop period p50 {np.percentile(per, 50):.3f} ms, '
+                    f'p99 {np.percentile(per, 99):.3f} ms')
+        final_log(self.node.get_name(), msg)
+
+    def destroy_node(self) -> None:
+        self.node.destroy_node()
+
+
+def quaternion(T: np.ndarray) -> tuple[float, float, float, float]:
+    """(x, y, z, w) of the rotation block of T (Shepperd's method)."""
+    r = T[:3, :3]
+    tr = r[0, 0] + r[1, 1] + r[2, 2]
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        w, x, y, z = 0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s
+    elif r[0, 0] > r[1, 1] and r[0, 0] > r[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2])
+        w, x, y, z = (r[2, 1] - r[1, 2]) / s, 0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s
+    elif r[1, 1] > r[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2])
+        w, x, y, z = (r[0, 2] - r[2, 0]) / s, (r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1])
+        w, x, y, z = (r[1, 0] - r[0, 1]) / s, (r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s
+    return float(x), float(y), float(z), float(w)
+
+
+def _help() -> str:
+    return help_text('simulator', __doc__.split('\n\n')[0].strip() + ' ' + ' '.join(
+        __doc__.split('\n\n')[1].split()), load_parameter_defaults('rrp3_sim', 'simulator.yaml'),
+        SPECS, TOPICS)
+
+
+def main(args=None) -> int:
+    argv = sys.argv if args is None else args
+    print_help_if_asked(argv, _help)
+
+    def spin(sim):
+        from rclpy.executors import SingleThreadedExecutor
+        ex = SingleThreadedExecutor()
+        ex.add_node(sim.node)
+        sim.run(ex)
+
+    return run_node(SimulatorNode, spin, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,187 @@
+"""The RRP3 plant: the arm's dynamics, integrated with a fixed step.
+
+Pure Python + numpy (no rclpy): the simulator node wraps it, tests and
+notebooks use it directly.
+
+Model, per step of h seconds with the effort held constant (zero-order hold):
+
+    B(q) q'' + C(q, q') q' + g(q) + F(q') = sat(tau) + J_P(q)^T f_wall(q, q')
+
+(Siciliano et al. eq. 7.82 with the contact force of sec. 9.1), where sat()
+clips each effort to the robot's effort limit, F is the viscous + Coulomb
+friction of the robot description, and f_wall the elastic wall's force on the
+end-effector (wall.py).
+
+Integrators: classic RK4 (default) or semi-implicit (symplectic) Euler.
+
+Joint limits are hard, inelastic stops: after each step a joint past a limit
+is put back on it and its velocity into the limit is removed. Being a
+projection, this cannot tunnel, whatever the speed.
+
+Time is an integer count of steps; t = k h with h = step_ns * 1e-9 exactly,
+so stamps are exact and runs are bit-reproducible.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from .wall import Wall
+
+INTEGRATORS = ('rk4', 'semi_implicit_euler')
+
+
+class PlantError(ValueError):
+    """A plant setting is invalid; the message names it."""
+
+
+class PlantDiverged(RuntimeError):
+    """The integration produced a non-finite state; the plant kept the last finite one."""
+
+
+@dataclass(frozen=True)
+class PlantState:
+    """A snapshot of the plant at time t."""
+
+    step: int                 #: number of steps taken
+    t: float                  #: s
+    q: np.ndarray             #: rad | m
+    qd: np.ndarray            #: rad/s | m/s
+    effort: np.ndarray        #: N m | N, applied (saturated) over the last step
+    contact_force: np.ndarray  #: N, base frame: the wall's force on the end-effector
+
+
+class Plant:
+    """The arm, stepped at a fixed rate with a zero-order-hold effort."""
+
+    def __init__(self, robot, step_ns: int = 1_000_000, integrator: str = 'rk4',
+                 wall: Optional[Wall] = None,
+                 q0=None, qd0=None) -> None:
+        if int(step_ns) <= 0:
+            raise PlantError(f'step must be > 0 ns, got {step_ns}')
+        if integrator not in INTEGRATORS:
+            raise PlantError(f'integrator must be one of {INTEGRATORS}, got {integrator!r}')
+        self.robot = robot
+        self.step_ns = int(step_ns)
+        self.h = self.step_ns * 1e-9
+        self.integrator = integrator
+        self.wall = wall
+        self._lo = np.asarray(robot.lower, dtype=float)
+        self._hi = np.asarray(robot.upper, dtype=float)
+        self._limit = np.asarray(robot.effort_limit, dtype=float)
+        n = len(self._lo)
+        q0 = np.zeros(n) if q0 is None else np.asarray(q0, dtype=float)
+        qd0 = np.zeros(n) if qd0 is None else np.asarray(qd0, dtype=float)
+        for name, v in (('initial_positions', q0), ('initial_velocities', qd0)):
+            if v.shape != (n,) or not np.all(np.isfinite(v)):
+                raise PlantError(f'{name} must be {n} finite numbers, got {v.tolist()}')
+        bad = [i for i in range(n) if not self._lo[i] <= q0[i] <= self._hi[i]]
+        if bad:
+            i = bad[0]
+            raise PlantError(
+                f'initial_positions[{i}] = {q0[i]} is outside the limits of '
+                f'{robot.joint_names[i]} [{self._lo[i]}, {self._hi[i]}]')
+        self.q = q0.copy()
+        self.qd = qd0.copy()
+        self.k = 0
+        self.effort = np.zeros(n)
+        self.contact_force = np.zeros(3)
+        self._update_contact()
+
+    # -- the model -------------------------------------------------------
+    def saturate(self, tau) -> np.ndarray:
+        """Clip each effort to the robot's effort limit [N m | N]."""
+        return np.clip(tau, -self._limit, self._limit)
+
+    def wall_force(self, q: np.ndarray, qd: np.ndarray) -> Optional[np.ndarray]:
+        """The wall's force on the end-effector at (q, q'), or None without contact."""
+        if self.wall is None:
+            return None
+        p = self.robot.ee_position(q)
+        if self.wall.penetration(p) <= 0.0:
+            return None
+        v = self.robot.jacobian(q)[:3] @ qd
+        return self.wall.force(p, v)
+
+    def acceleration(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """q'' of the model above, for an already saturated tau."""
+        return self.robot.forward_dynamics(q, qd, tau, f_ext=self.wall_force(q, qd))
+
+    # -- stepping --------------------------------------------------------
+    def step(self, tau) -> None:
+        """Advance one step with the effort tau held (zero-order hold).
+
+        Raises PlantDiverged, keeping the last finite state, if the result is
+        not finite.
+        """
+        u = self.saturate(np.asarray(tau, dtype=float))
+        q, qd, h = self.q, self.qd, self.h
+        acc = self.acceleration
+        if self.integrator == 'rk4':
+            a1 = acc(q, qd, u)
+            q2, v2 = q + 0.5 * h * qd, qd + 0.5 * h * a1
+            a2 = acc(q2, v2, u)
+            q3, v3 = q + 0.5 * h * v2, qd + 0.5 * h * a2
+            a3 = acc(q3, v3, u)
+            q4, v4 = q + h * v3, qd + h * a3
+            a4 = acc(q4, v4, u)
+            qn = q + (h / 6.0) * (qd + 2.0 * v2 + 2.0 * v3 + v4)
+            vn = qd + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        else:
+            vn = qd + h * acc(q, qd, u)
+            qn = q + h * vn
+        if not (np.all(np.isfinite(qn)) and np.all(np.isfinite(vn))):
+            raise PlantDiverged(
+                f'non-finite state after step {self.k + 1} (t = {(self.k + 1) * h:.6f} s) '
+                f'from q = {q.tolist()}, qd = {qd.tolist()}, effort = {u.tolist()}')
+        self._stop(qn, vn)
+        self.q, self.qd = qn, vn
+        self.effort = u
+        self.k += 1
+        self._update_contact()
+
+    def _stop(self, q: np.ndarray, qd: np.ndarray) -> None:
+        """Inelastic joint stops, in place: project q onto the limits."""
+        lo, hi = self._lo, self._hi
+        for i in range(len(q)):
+            if q[i] < lo[i]:
+                q[i] = lo[i]
+                if qd[i] < 0.0:
+                    qd[i] = 0.0
+            elif q[i] > hi[i]:
+                q[i] = hi[i]
+                if qd[i] > 0.0:
+                    qd[i] = 0.0
+
+    def _update_contact(self) -> None:
+        f = self.wall_force(self.q, self.qd)
+        self.contact_force = np.zeros(3) if f is None else f
+
+    # -- reading ---------------------------------------------------------
+    @property
+    def t(self) -> float:
+        """Simulation time [s]."""
+        return self.k * self.h
+
+    @property
+    def t_ns(self) -> int:
+        """Simulation time [ns], exact."""
+        return self.k * self.step_ns
+
+    def state(self) -> PlantState:
+        return PlantState(self.k, self.t, self.q.copy(), self.qd.copy(),
+                          self.effort.copy(), self.contact_force.copy())
+
+    def total_energy(self) -> float:
+        """K + U of the arm [J] (the wall's spring energy excluded)."""
+        return float(self.robot.total_energy(self.q, self.qd))
+
+
+def step_ns_for_rate(rate_hz: float) -> int:
+    """The integer step [ns] of a rate [Hz]; 1000 Hz gives exactly 1e6 ns."""
+    if not (math.isfinite(rate_hz) and rate_hz > 0.0):
+        raise PlantError(f'rate must be a finite number > 0 Hz, got {rate_hz}')
+    return max(1, int(round(1e9 / rate_hz)))

@@ -1,0 +1,174 @@
+"""Starting the suite's nodes as child processes, isolated, and always stopping them.
+
+Used by the experiment runner and by the integration tests, so that both run
+the same executables users run (`simulator`, `controller`, `recorder`).
+
+* Isolation: each run gets a ROS_DOMAIN_ID that no other rrp3 run on this
+  machine holds (an flock'ed lease file per id) and discovery limited to
+  localhost, unless the caller's environment already sets them.
+* Cleanup: every child is its own process group; stop() sends SIGINT, then
+  SIGTERM, then SIGKILL to the group, each after a grace period, so a child
+  hung inside DDS never outlives its parent's run.
+"""
+from __future__ import annotations
+
+import fcntl
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Iterable, Optional
+
+#: Domain ids the allocator hands out (Fast DDS supports 0-232; 0 is the
+#: default a real robot is likely to use, so we stay clear of it).
+DOMAIN_RANGE = range(101, 0, -1)
+LEASE_DIR = Path(tempfile.gettempdir()) / 'rrp3-domains'
+
+
+class DomainLease:
+    """An exclusive claim on a ROS_DOMAIN_ID among rrp3 runs on this machine."""
+
+    def __init__(self, domain_id: int, fd: Optional[int]) -> None:
+        self.domain_id = domain_id
+        self._fd = fd
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+    def __enter__(self) -> 'DomainLease':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
+def lease_domain(candidates: Iterable[int] = DOMAIN_RANGE) -> DomainLease:
+    """Claim the first free domain id (released with the lease or the process)."""
+    LEASE_DIR.mkdir(parents=True, exist_ok=True)
+    for d in candidates:
+        fd = os.open(LEASE_DIR / f'{d}.lock', os.O_CREAT | os.O_RDWR, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            continue
+        return DomainLease(d, fd)
+    raise RuntimeError(f'no free ROS_DOMAIN_ID in {min(candidates)}..{max(candidates)}')
+
+
+def isolated_env(base: Optional[dict] = None) -> tuple[dict, Optional[DomainLease]]:
+    """An environment for a run: the caller's ROS_DOMAIN_ID and discovery range
+    if set, else a leased free domain and localhost-only discovery."""
+    env = dict(os.environ if base is None else base)
+    lease = None
+    if not env.get('ROS_DOMAIN_ID'):
+        lease = lease_domain()
+        env['ROS_DOMAIN_ID'] = str(lease.domain_id)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env.setdefault('PYTHONUNBUFFERED', '1')
+    env.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
+    return env, lease
+
+
+def executable(name: str) -> str:
+    """The path of one of the suite's console scripts, beside this interpreter."""
+    p = Path(sys.executable).parent / name
+    if p.exists():
+        return str(p)
+    from shutil import which
+    found = which(name)
+    if found is None:
+        raise FileNotFoundError(f'executable {name!r} not found beside {sys.executable} or on PATH')
+    return found
+
+
+class NodeProcess:
+    """One child process, its output in a log file, stoppable without fail."""
+
+    def __init__(self, name: str, argv: list[str], env: dict, log_dir: Path) -> None:
+        self.name = name
+        self.argv = argv
+        log_dir.mkdir(parents=True, exist_ok=True)
+        self.log_path = log_dir / f'{name}.log'
+        self._log = open(self.log_path, 'wb')
+        self.proc = subprocess.Popen(argv, env=env, stdout=self._log, stderr=subprocess.STDOUT,
+                                     stdin=subprocess.DEVNULL, start_new_session=True)
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def _signal(self, sig: int) -> None:
+        try:
+            os.killpg(self.proc.pid, sig)
+        except ProcessLookupError:
+            pass
+
+    def stop(self, grace: float = 5.0) -> int:
+        """SIGINT, then SIGTERM, then SIGKILL (to the whole group); the exit code."""
+        for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 2.0), (signal.SIGKILL, 5.0)):
+            if self.proc.poll() is not None:
+                break
+            self._signal(sig)
+            try:
+                self.proc.wait(timeout=wait)
+            except subprocess.TimeoutExpired:
+                continue
+        # The group may hold grandchildren even when the leader exited.
+        self._signal(signal.SIGKILL)
+        self._log.close()
+        return self.proc.returncode if self.proc.returncode is not None else -9
+
+    def output(self) -> str:
+        if not self._log.closed:
+            self._log.flush()
+        return self.log_path.read_text(errors='replace')
+
+
+class ProcessGroup:
+    """Children started together and stopped together (a context manager)."""
+
+    def __init__(self, env: dict, log_dir: Path) -> None:
+        self.env = env
+        self.log_dir = Path(log_dir)
+        self.children: list[NodeProcess] = []
+
+    def start(self, name: str, argv: list[str]) -> NodeProcess:
+        child = NodeProcess(name, argv, self.env, self.log_dir)
+        self.children.append(child)
+        return child
+
+    def stop_all(self, grace: float = 5.0) -> dict[str, int]:
+        # Producers first, the recorder last, so that it sees everything.
+        codes = {}
+        for child in self.children:
+            if child.name != 'recorder':
+                codes[child.name] = child.stop(grace)
+        for child in self.children:
+            if child.name == 'recorder':
+                codes[child.name] = child.stop(grace)
+        return codes
+
+    def __enter__(self) -> 'ProcessGroup':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop_all()
+
+
+def wait_for(predicate, timeout: float, interval: float = 0.02) -> bool:
+    """Poll predicate() until true or timeout seconds pass."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(interval)
+    return bool(predicate())

@@ -1,0 +1,132 @@
+"""The harness of the multi-process tests: real executables over Fast DDS.
+
+Every test gets:
+* its own ROS_DOMAIN_ID (a lease no concurrent rrp3 run holds) and
+  localhost-only discovery;
+* a hard timeout (SIGALRM), after which it fails;
+* cleanup of every child it started, pass or fail (SIGINT -> SIGTERM -> SIGKILL).
+"""
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rrp3_sim.processes import ProcessGroup, executable, isolated_env
+
+HARD_TIMEOUT_S = 90
+
+
+class HardTimeout(Exception):
+    pass
+
+
+class Ros:
+    """A test's isolated ROS world: its children and a probe node in-process."""
+
+    def __init__(self, tmp: Path) -> None:
+        env = dict(os.environ)
+        env.pop('ROS_DOMAIN_ID', None)
+        env.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)
+        self.env, self.lease = isolated_env(env)
+        self.domain_id = int(self.env['ROS_DOMAIN_ID'])
+        self.tmp = tmp
+        self.group = ProcessGroup(self.env, tmp / 'logs')
+        self._probe = None
+
+    def start(self, name: str, exe: str, *ros_args: str, params: dict | None = None):
+        argv = [executable(exe)]
+        if params or ros_args:
+            argv.append('--ros-args')
+            for k, v in (params or {}).items():
+                argv += ['-p', f'{k}:={_ros_value(v)}']
+            argv += list(ros_args)
+        return self.group.start(name, argv)
+
+    def probe(self) -> 'Probe':
+        if self._probe is None:
+            self._probe = Probe(self.domain_id)
+        return self._probe
+
+    def close(self) -> None:
+        if self._probe is not None:
+            self._probe.close()
+        self.group.stop_all()
+        self.lease and self.lease.release()
+
+    def logs(self) -> str:
+        return '\n'.join(f'--- {c.name} ---\n{c.output()[-4000:]}' for c in self.group.children)
+
+
+def _ros_value(v) -> str:
+    if isinstance(v, bool):
+        return 'true' if v else 'false'
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return '[' + ','.join(_ros_value(x) for x in v) + ']'
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+class Probe:
+    """An in-process rclpy node that records what it hears, spun in a thread."""
+
+    def __init__(self, domain_id: int) -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, domain_id=domain_id)
+        self.node = rclpy.create_node('test_probe', context=self.ctx)
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+        self.executor.add_node(self.node)
+        self.msgs: dict[str, list] = {}
+        self.lock = threading.Lock()
+        self._stop = False
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop and self.ctx.ok():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def listen(self, topic: str, msg_type, depth: int = 1000) -> list:
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        box = self.msgs.setdefault(topic, [])
+
+        def cb(m):
+            with self.lock:
+                box.append(m)
+        self.node.create_subscription(msg_type, topic, cb,
+                                      QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE))
+        return box
+
+    def publisher(self, topic: str, msg_type):
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        return self.node.create_publisher(msg_type, topic,
+                                          QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+
+    def wait_for(self, predicate, timeout: float, what: str) -> None:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            with self.lock:
+                if predicate():
+                    return
+            time.sleep(0.01)
+        raise AssertionError(f'timed out after {timeout} s waiting for {what}')
+
+    def close(self) -> None:
+        self._stop = True
+        self._thread.join(timeout=5)
+        self.executor.shutdown(timeout_sec=1)
+        self.node.destroy_node()
+        self.ctx.try_shutdown()
+
+
+def stamp_s(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9

@@ -1,0 +1,194 @@
+"""The closed loop over ROS 2 topics: simulator and controller as real processes."""
+import math
+import time
+
+import numpy as np
+import pytest
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+
+from rrp3_description import interfaces as itf
+from rrp3_description import load_robot
+from rrp3_msgs.msg import ControllerState
+
+from harness import stamp_s
+
+ROBOT = load_robot()
+
+
+def positions(msgs):
+    return np.array([m.position for m in msgs])
+
+
+def wait_sim_time(probe, box, t, timeout):
+    probe.wait_for(lambda: box and stamp_s(box[-1]) >= t, timeout, f'sim time {t} s')
+
+
+def test_pd_gravity_converges_to_q_desired(ros):
+    q_des = [0.6, -0.05, 0.4]
+    probe = ros.probe()
+    states = probe.listen('/controller/state', ControllerState)
+    ros.start('simulator', 'simulator', params={'mode': 'lockstep'})
+    ros.start('controller', 'controller', params={'controller': 'joint_pd_gravity',
+                                                  'q_desired': q_des})
+    probe.wait_for(lambda: states and stamp_s(states[-1]) >= 4.0, 60, '4 s of sim time')
+    late = [s for s in states if stamp_s(s) >= 3.0]
+    assert late, ros.logs()
+    err = np.array([s.error for s in late])
+    assert np.max(np.abs(err)) < 1e-3, (np.max(np.abs(err), axis=0), ros.logs())
+    # The error reported is the real one: reference - measured joint position.
+    np.testing.assert_allclose(late[-1].reference, q_des)
+    np.testing.assert_allclose(np.array(late[-1].measurement) + late[-1].error, q_des, atol=1e-12)
+
+
+def test_inverse_dynamics_tracks_a_quintic_in_lockstep(ros):
+    probe = ros.probe()
+    states = probe.listen('/controller/state', ControllerState)
+    ros.start('simulator', 'simulator', params={'mode': 'lockstep',
+                                                'initial_positions': [0.0, -0.15, 0.0]})
+    ros.start('controller', 'controller', params={
+        'controller': 'joint_inverse_dynamics', 'q_desired': [1.0, -0.25, 0.8],
+        'trajectory_duration': 2.0})
+    probe.wait_for(lambda: states and stamp_s(states[-1]) >= 2.5, 60, '2.5 s of sim time')
+    err = np.array([s.error for s in states])
+    ref = np.array([s.reference for s in states])
+    # It really moved along a trajectory (the reference changed smoothly) ...
+    assert np.ptp(ref[:, 0]) == pytest.approx(1.0, abs=1e-9)
+    # ... and tracked it throughout.
+    assert np.max(np.abs(err)) < 1e-3, np.max(np.abs(err), axis=0)
+
+
+def _lockstep_run(ros, n):
+    probe = ros.probe()
+    box = probe.listen(itf.JOINT_STATES, JointState, depth=5000)
+    sim = ros.start('simulator', 'simulator', params={'mode': 'lockstep',
+                                                      'initial_positions': [0.2, -0.1, 0.3]})
+    ctl = ros.start('controller', 'controller', params={'q_desired': [0.7, -0.2, -0.4]})
+    probe.wait_for(lambda: len(box) >= n, 60, f'{n} joint states')
+    with probe.lock:
+        msgs = list(box[:n])
+    ctl.stop()
+    sim.stop()
+    probe.msgs[itf.JOINT_STATES] = []
+    return [(m.header.stamp.sec, m.header.stamp.nanosec, tuple(m.position), tuple(m.velocity),
+             tuple(m.effort)) for m in msgs]
+
+
+def test_lockstep_runs_are_identical(ros, tmp_path):
+    from harness import Ros
+    first = _lockstep_run(ros, 1500)
+    other = Ros(tmp_path / 'second')
+    try:
+        second = _lockstep_run(other, 1500)
+    finally:
+        other.close()
+    # Stamps are consecutive steps: nothing lost, nothing duplicated.
+    stamps = [s * 10**9 + ns for s, ns, *_ in first]
+    assert stamps == [k * 1_000_000 for k in range(len(stamps))]
+    assert first == second
+
+
+def test_watchdog_applies_the_safe_effort_when_the_controller_dies(ros):
+    probe = ros.probe()
+    box = probe.listen(itf.JOINT_STATES, JointState, depth=10000)
+    sim = ros.start('simulator', 'simulator', params={'mode': 'lockstep',
+                                                      'lockstep_timeout': 0.3})
+    ctl = ros.start('controller', 'controller')
+    wait_sim_time(probe, box, 1.0, 60)
+    ctl.stop()
+    t_kill = stamp_s(box[-1])
+    time.sleep(1.5)
+    n_after = len(box)
+    wait_sim_time(probe, box, t_kill + 0.3, 30)     # it keeps stepping, and publishing
+    assert sim.alive(), sim.output()
+    last = box[-1]
+    q, qd = np.array(last.position), np.array(last.velocity)
+    assert np.all(np.isfinite(q)) and np.all(np.isfinite(qd))
+    # The effort applied in the last step is gravity hold with damping, from the
+    # state at the start of that step (the previous message).
+    prev = box[-2]
+    qp, qdp = np.array(prev.position), np.array(prev.velocity)
+    expected = ROBOT.gravity(qp) - np.array([2.0, 20.0, 0.5]) * qdp
+    np.testing.assert_allclose(last.effort, expected, atol=1e-9)
+    assert len(box) > n_after or stamp_s(box[-1]) > t_kill
+    out = sim.output()
+    assert 'no answer within lockstep_timeout' in out
+
+
+def test_realtime_watchdog_and_bad_commands_keep_the_state_finite(ros):
+    probe = ros.probe()
+    box = probe.listen(itf.JOINT_STATES, JointState, depth=10000)
+    pub = probe.publisher(itf.EFFORT_COMMANDS, Float64MultiArray)
+    sim = ros.start('simulator', 'simulator', params={'mode': 'realtime', 'command_timeout': 0.05})
+    probe.wait_for(lambda: len(box) > 50, 30, 'joint states')
+    for data in ([math.nan, 0.0, 0.0], [1.0, 2.0], [math.inf, 1.0, 1.0], [0.0] * 4):
+        for _ in range(20):
+            pub.publish(Float64MultiArray(data=data))
+            time.sleep(0.005)
+    time.sleep(0.3)
+    with probe.lock:
+        msgs = list(box)
+    assert sim.alive(), sim.output()
+    for m in msgs:
+        assert np.all(np.isfinite(m.position)) and np.all(np.isfinite(m.velocity))
+        assert np.all(np.isfinite(m.effort))
+    # None of them was applied: the effort is the safe one throughout.
+    for prev, m in zip(msgs[-200:-1], msgs[-199:]):
+        expected = ROBOT.gravity(np.array(prev.position)) - np.array([2.0, 20.0, 0.5]) * np.array(prev.velocity)
+        np.testing.assert_allclose(m.effort, expected, atol=1e-9)
+    # A valid command is then applied.
+    for _ in range(50):
+        pub.publish(Float64MultiArray(data=[0.0, 1.5, 0.25]))
+        time.sleep(0.002)
+    probe.wait_for(lambda: list(box[-1].effort) == [0.0, 1.5, 0.25], 5, 'the valid command applied')
+    out = sim.output()
+    assert 'rejected command' in out and 'non-finite' in out
+    assert 'no valid command' in out
+
+
+def test_external_zero_effort_controller_conserves_energy(ros):
+    """An untagged controller (the probe) answers each state with zero effort."""
+    probe = ros.probe()
+    pub = probe.publisher(itf.EFFORT_COMMANDS, Float64MultiArray)
+    states = []
+
+    def answer(msg):
+        states.append(msg)
+        pub.publish(Float64MultiArray(data=[0.0, 0.0, 0.0]))
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    probe.node.create_subscription(JointState, itf.JOINT_STATES, answer,
+                                   QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    q0 = [0.0, -0.28, -math.pi / 4]
+    ros.start('simulator', 'simulator', params={'mode': 'lockstep', 'initial_positions': q0})
+    probe.wait_for(lambda: len(states) >= 5001, 90, '5 s of sim time')
+    ms = states[:5001]
+    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in ms]
+    assert stamps == [k * 1_000_000 for k in range(5001)]
+    e = np.array([ROBOT.total_energy(np.array(m.position), np.array(m.velocity)) for m in ms])
+    assert np.max(np.abs(e - e[0])) / abs(e[0]) < 1e-6
+    assert abs(ms[-1].position[2] - q0[2]) > 0.5        # it swung
+
+
+def test_wall_contact_at_rest_force_is_stiffness_times_penetration(ros):
+    k = 3000.0
+    point, normal = [0.0, -0.40, 0.15], [0.0, 1.0, 0.0]
+    probe = ros.probe()
+    wrenches = probe.listen(itf.WRENCH, WrenchStamped, depth=10000)
+    poses = probe.listen(itf.EE_POSE, PoseStamped, depth=10000)
+    ros.start('simulator', 'simulator', params={
+        'mode': 'lockstep', 'wall.enabled': True, 'wall.point': point, 'wall.normal': normal,
+        'wall.stiffness': k, 'wall.damping': 30.0})
+    # PD + g towards a pose behind the wall: it ends pressed against it, at rest.
+    ros.start('controller', 'controller', params={'q_desired': [0.0, -0.1, 0.0]})
+    wait_sim_time(probe, poses, 3.0, 60)
+    with probe.lock:
+        by_stamp = {stamp_s(m): m for m in wrenches}
+        p = poses[-1]
+        w = by_stamp[stamp_s(p)]
+    assert w.header.frame_id == 'base_link'
+    pos = np.array([p.pose.position.x, p.pose.position.y, p.pose.position.z])
+    delta = float(np.dot(np.array(point) - pos, normal))
+    assert delta > 1e-3
+    f = np.array([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z])
+    np.testing.assert_allclose(f, k * delta * np.array(normal), rtol=1e-6, atol=1e-6)
