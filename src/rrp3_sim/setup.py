@@ -26,6 +26,12 @@ setup(
     entry_points={
         'console_scripts': [
             'simulator = rrp3_sim.nodes.simulator:main',
+            'recorder = rrp3_sim.nodes.recorder:main',
+            'rrp3-recorder = rrp3_sim.nodes.recorder:main',
+            'experiment = rrp3_sim.experiment:main',
+            'rrp3-experiment = rrp3_sim.experiment:main',
+            'analyze = rrp3_sim.analysis.cli:main',
+            'rrp3-analyze = rrp3_sim.analysis.cli:main',
             'rrp3-simulator = rrp3_sim.nodes.simulator:main',
         ],
     },

@@ -48,10 +48,15 @@ SPECS = (
     ParamSpec('initial_velocities', 'qd at t = 0 [rad/s, m/s, rad/s].', read_only=True),
     ParamSpec('robot_description_file', 'Robot YAML; empty = the packaged robot.yaml.',
               read_only=True),
+    ParamSpec('end_time', 'Sim time [s] at which the simulator stops stepping and exits '
+              '(0 = run until stopped).', read_only=True),
     ParamSpec('command_timeout', 'Sim-time seconds without a valid command after which '
               'the safe effort is applied (realtime mode).'),
     ParamSpec('lockstep_timeout', 'Wall seconds the lockstep simulator waits for an answer '
               'before it applies the safe effort and steps on.'),
+    ParamSpec('min_subscribers', 'Lockstep: wait until /joint_states has this many subscribers '
+              'before publishing the first state (2 = a controller and a recorder).',
+              read_only=True),
     ParamSpec('real_time_factor', 'Lockstep pace: 0 = as fast as possible, 1 = real time.'),
     ParamSpec('safe_effort', 'Effort without a valid command: gravity_hold '
               '(g(q) - safe_damping * qd) or zero.'),
@@ -87,9 +92,11 @@ class SimSettings:
     q0: np.ndarray
     qd0: np.ndarray
     robot_file: str
+    end_time: float
     command_timeout: float
     lockstep_timeout: float
     real_time_factor: float
+    min_subscribers: int
     safe_effort: str
     safe_damping: np.ndarray
     friction_viscous: Optional[np.ndarray]
@@ -129,9 +136,11 @@ def build_settings(p: dict) -> SimSettings:
         q0=v.vector('initial_positions', p['initial_positions']),
         qd0=v.vector('initial_velocities', p['initial_velocities']),
         robot_file=str(p['robot_description_file']),
+        end_time=v.scalar('end_time', p['end_time'], minimum=0.0),
         command_timeout=v.scalar('command_timeout', p['command_timeout'], positive=True),
         lockstep_timeout=v.scalar('lockstep_timeout', p['lockstep_timeout'], positive=True),
         real_time_factor=v.scalar('real_time_factor', p['real_time_factor'], minimum=0.0),
+        min_subscribers=int(v.scalar('min_subscribers', p['min_subscribers'], minimum=0.0)),
         safe_effort=v.choice('safe_effort', p['safe_effort'], SAFE_EFFORTS),
         safe_damping=v.gains('safe_damping', p['safe_damping']),
         friction_viscous=friction,
@@ -300,6 +309,13 @@ class SimulatorNode:
         else:
             self._run_realtime(executor)
 
+    def _ended(self) -> bool:
+        end = self.params.settings.end_time
+        if end > 0.0 and self.plant.t_ns >= round(end * 1e9):
+            self.log.info(f'reached end_time = {end} s: stopping')
+            return True
+        return False
+
     def _hold_after_divergence(self, executor) -> None:
         """Keep the node up (parameters, last state) after a divergence."""
         import rclpy
@@ -314,7 +330,7 @@ class SimulatorNode:
         warned = False
         next_t = time.perf_counter_ns()
         last = None
-        while rclpy.ok() and not self.diverged:
+        while rclpy.ok() and not self.diverged and not self._ended():
             start = time.perf_counter_ns()
             if last is not None:
                 self.periods_ns.append(start - last)
@@ -370,6 +386,9 @@ class SimulatorNode:
         self.awaiting_ns, self.answered = self.plant.t_ns, False
         log.info(f'lockstep: waiting for a controller to answer {itf.JOINT_STATES} '
                  f'on {itf.EFFORT_COMMANDS}')
+        need = self.params.settings.min_subscribers
+        while rclpy.ok() and self.pub_js.get_subscription_count() < need:
+            executor.spin_once(timeout_sec=0.01)
         self.publish()
         waited = 0.0
         while rclpy.ok() and not self._wait_answer(executor, 5.0, 0.25):
@@ -378,7 +397,7 @@ class SimulatorNode:
         log.info('lockstep: controller answered; stepping')
         silent = False
         pace_t = time.perf_counter_ns()
-        while rclpy.ok() and not self.diverged:
+        while rclpy.ok() and not self.diverged and not self._ended():
             s = self.params.settings
             if self.answered:
                 u = self.cmd

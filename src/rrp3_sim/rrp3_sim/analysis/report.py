@@ -1,0 +1,114 @@
+"""One run's analysis: metrics.json and figures/ from its bag."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from rrp3_description import load_robot
+
+from ..bag import BagError, find_bag, read_bag
+from . import figures, metrics
+from .series import controller_state, joint_states, wrench
+
+
+def _round(x, nd=6):
+    if isinstance(x, dict):
+        return {k: _round(v, nd) for k, v in x.items()}
+    if isinstance(x, (list, tuple, np.ndarray)):
+        return [_round(v, nd) for v in np.asarray(x).tolist()]
+    if isinstance(x, float):
+        return None if not np.isfinite(x) else round(x, nd)
+    return x
+
+
+def analyze_bag(bag_path: Path, fig_dir: Path, scenario=None) -> dict:
+    """Metrics of a bag (and its figures in fig_dir). BagError if it can't be read."""
+    bag = read_bag(bag_path)
+    robot = load_robot()
+    js = joint_states(bag)
+    cs = controller_state(bag)
+    w = wrench(bag)
+    title = scenario.name if scenario is not None else (cs['controller'] if cs else bag.path.name)
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    out: dict = {
+        'bag': str(bag.path),
+        'messages': {k: len(v) for k, v in bag.topics.items()},
+        'duration_s': float(js.t[-1] - js.t[0]),
+    }
+    figs = [figures.joints(fig_dir / 'joints.png', title, js.t, js['q'],
+                           cs['reference'] if cs is not None and cs['space'] == 0 else None),
+            figures.efforts(fig_dir / 'efforts.png', title, js.t, js['effort'], robot.effort_limit)]
+    energy = robot.kinetic_energy(js['q'], js['qd']) + robot.potential_energy(js['q'])
+    out['energy_J'] = {'initial': float(energy[0]), 'final': float(energy[-1]),
+                       'min': float(np.min(energy)), 'max': float(np.max(energy))}
+    out['peak_effort'] = metrics.peak_abs(js['effort'])
+    if cs is not None:
+        task = cs['space'] == 1
+        e = cs['error']
+        out['controller'] = cs['controller']
+        out['space'] = 'task' if task else 'joint'
+        out['error'] = {
+            'unit': 'm' if task else 'rad | m',
+            'final_norm': metrics.final_error(e),
+            'final': e[-1],
+            'rms_norm': metrics.rms_error(e),
+            'settling_time_s': metrics.settling_time(cs.t, e),
+            'overshoot_percent': metrics.overshoot_percent(cs['measurement']),
+        }
+        figs.append(figures.errors(fig_dir / 'error.png', title, cs.t, e, task))
+        if task:
+            figs.append(figures.task(fig_dir / 'task.png', title, cs.t, cs['measurement'],
+                                     cs['reference']))
+        if cs['force_valid'].any():
+            fd = cs['force_desired'][cs['force_valid']]
+            fm = cs['force_measured'][cs['force_valid']]
+            out['force'] = {'desired': fd[-1], 'steady': metrics.steady(fm),
+                            'steady_error': fd[-1] - metrics.steady(fm)}
+    if w is not None and np.any(w['force'] != 0.0):
+        out.setdefault('force', {})['steady_measured'] = metrics.steady(w['force'])
+        out['force']['peak_norm'] = float(np.max(np.linalg.norm(w['force'], axis=1)))
+        fd = cs['force_desired'] if cs is not None and cs['force_valid'].any() else None
+        figs.append(figures.forces(fig_dir / 'force.png', title, w.t, w['force'],
+                                   cs.t if fd is not None else None, fd))
+    if scenario is not None:
+        from .theory import predict
+        pred = predict(scenario, robot)
+        if pred:
+            out['theory'] = pred.compare(out, cs, w)
+    out['figures'] = [str(p.name) for p in figs]
+    return _round(out)
+
+
+def analyze_run(out_dir: Path, scenario=None) -> dict:
+    """Analyse an experiment directory; writes metrics.json and figures/."""
+    out_dir = Path(out_dir)
+    if scenario is None and (out_dir / 'scenario.yaml').exists():
+        from ..scenario import load_scenario
+        scenario = load_scenario(out_dir / 'scenario.yaml')
+    m = analyze_bag(find_bag(out_dir), out_dir / 'figures', scenario)
+    if scenario is not None:
+        m = {'scenario': scenario.name, 'description': scenario.description, **m}
+    (out_dir / 'metrics.json').write_text(json.dumps(m, indent=2))
+    return m
+
+
+def summary_lines(m: dict) -> list[str]:
+    """A few human lines of a metrics dict."""
+    lines = [f"{m.get('scenario', m.get('controller', ''))}: {m['duration_s']:.3f} s, "
+             f"{sum(m['messages'].values())} messages"]
+    if 'error' in m:
+        e = m['error']
+        lines.append(f"  error ({m['space']}, {e['unit']}): final {e['final_norm']:.3g}, "
+                     f"rms {e['rms_norm']:.3g}, settling {e['settling_time_s']} s, "
+                     f"overshoot {e['overshoot_percent']} %")
+    if 'force' in m:
+        lines.append(f"  force [N]: {m['force']}")
+    lines.append(f"  peak effort: {m['peak_effort']}; energy [J]: {m['energy_J']}")
+    if 'theory' in m:
+        for row in m['theory']:
+            lines.append(f"  theory: {row['quantity']}: predicted {row['predicted']}, "
+                         f"measured {row['measured']} ({row['agreement']})")
+    return lines

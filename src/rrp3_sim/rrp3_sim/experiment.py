@@ -1,0 +1,219 @@
+"""The experiment runner: one scenario, end to end, into a directory.
+
+    experiment SCENARIO.yaml [--out DIR] [--overwrite] [--no-analysis]
+
+Starts the recorder, the controller and the simulator as separate processes
+(the executables users run), in an isolated ROS 2 domain unless the caller's
+environment sets ROS_DOMAIN_ID; waits for discovery; runs the scenario to its
+duration in simulation time (lockstep by default, so a rerun gives the same
+bag); stops everything, with no orphans even on Ctrl-C; then analyses the bag.
+
+DIR holds: bag/ (rosbag2, MCAP), params/ (the resolved parameters of each
+node, as params files), logs/, recorder_stats.json, metrics.json, figures/.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+from .processes import ProcessGroup, executable, isolated_env
+from .scenario import Scenario, ScenarioError, load_scenario, params_file
+
+CONNECT_TIMEOUT_S = 60.0
+
+
+class ExperimentError(RuntimeError):
+    """The experiment could not run to its end; the message says why."""
+
+
+def _say(msg: str) -> None:
+    print(f'[experiment] {msg}', flush=True)
+
+
+class ClockWatch:
+    """An rclpy node in the run's domain that follows /clock."""
+
+    def __init__(self, domain_id: int) -> None:
+        import threading
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from rosgraph_msgs.msg import Clock
+
+        from rrp3_description import interfaces as itf
+
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, domain_id=domain_id,
+                   signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        self.node = rclpy.create_node('experiment', context=self.ctx)
+        self.t = -1.0
+        self.node.create_subscription(Clock, itf.CLOCK, self._on_clock,
+                                      QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(self.node)
+        self._stop = False
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _on_clock(self, msg) -> None:
+        self.t = msg.clock.sec + msg.clock.nanosec * 1e-9
+
+    def _spin(self) -> None:
+        while not self._stop and self.ctx.ok():
+            self.ex.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        self._stop = True
+        self._thread.join(timeout=5)
+        self.ex.shutdown(timeout_sec=1)
+        self.node.destroy_node()
+        self.ctx.try_shutdown()
+
+
+def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool = True,
+        quiet: bool = False) -> dict:
+    """Run one scenario into out; returns the recorder's stats (and the metrics)."""
+    say = (lambda m: None) if quiet else _say
+    out = Path(out)
+    if out.exists() and any(out.iterdir()):
+        if not overwrite:
+            raise ExperimentError(f'{out} exists and is not empty; refusing to overwrite it '
+                                  '(use --overwrite or another --out)')
+        shutil.rmtree(out)
+    (out / 'params').mkdir(parents=True, exist_ok=True)
+    sim_params = {**scenario.simulator, 'end_time': scenario.duration, 'min_subscribers': 2}
+    files = {
+        'simulator': (sim_params, 'simulator'),
+        'controller': (scenario.controller, 'controller'),
+        'recorder': ({'bag': str(out / 'bag'), 'storage': 'mcap', 'topics': list(scenario.record),
+                      'overwrite': False, 'stats_file': str(out / 'recorder_stats.json')},
+                     'recorder'),
+    }
+    for name, (params, _) in files.items():
+        (out / 'params' / f'{name}.yaml').write_text(params_file(params))
+    (out / 'scenario.yaml').write_text(scenario.path.read_text())
+
+    env, lease = isolated_env()
+    say(f'{scenario.name}: {scenario.description or scenario.law} '
+        f'({scenario.duration:g} s, ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}, '
+        f'discovery {env["ROS_AUTOMATIC_DISCOVERY_RANGE"]})')
+    group = ProcessGroup(env, out / 'logs')
+    watch = None
+    t0 = time.monotonic()
+    try:
+        watch = ClockWatch(int(env['ROS_DOMAIN_ID']))
+        procs = {}
+
+        def start(name):
+            procs[name] = group.start(name, [executable(name), '--ros-args', '--params-file',
+                                             str(out / 'params' / f'{name}.yaml')])
+        start('recorder')
+        start('controller')
+        # The simulator comes last, once the recorder and the controller are
+        # seen on the graph: it then discovers both at once, before its first state.
+        say('waiting for discovery')
+        end = time.monotonic() + CONNECT_TIMEOUT_S
+        from rrp3_description import interfaces as itf
+        while watch.node.count_subscribers(itf.JOINT_STATES) < 2 or \
+                watch.node.count_publishers(itf.EFFORT_COMMANDS) < 1:
+            _check_alive(procs)
+            if time.monotonic() > end:
+                raise ExperimentError(f'the recorder and the controller were not discovered within '
+                                      f'{CONNECT_TIMEOUT_S:g} s; see {out / "logs"}')
+            time.sleep(0.05)
+        start('simulator')
+        say('waiting for the first answered state')
+        while watch.t < 0.0:
+            _check_alive(procs)
+            if time.monotonic() > end:
+                raise ExperimentError(f'no /clock from the simulator within {CONNECT_TIMEOUT_S:g} s; '
+                                      f'see {out / "logs"}')
+            time.sleep(0.05)
+        last = 0.0
+        sim = procs['simulator']
+        while sim.alive():
+            for name in ('controller', 'recorder'):
+                if not procs[name].alive():
+                    raise ExperimentError(f'{name} exited early (code {procs[name].proc.returncode}):\n'
+                                          + procs[name].output()[-2000:])
+            if time.monotonic() - last >= 1.0:
+                last = time.monotonic()
+                wall = last - t0
+                say(f't = {max(watch.t, 0.0):6.2f} / {scenario.duration:g} s sim '
+                    f'({wall:5.1f} s wall)')
+            time.sleep(0.05)
+        if sim.proc.returncode != 0:
+            raise ExperimentError(f'simulator exited with code {sim.proc.returncode}:\n'
+                                  + sim.output()[-2000:])
+        codes = group.stop_all()
+        bad = {k: c for k, c in codes.items() if c not in (0, -2)}
+        if bad:
+            raise ExperimentError(f'nodes exited with errors {bad}; see {out / "logs"}')
+    finally:
+        if watch is not None:
+            watch.close()
+        group.stop_all()
+        if lease is not None:
+            lease.release()
+    stats_path = out / 'recorder_stats.json'
+    if not stats_path.exists():
+        raise ExperimentError(f'the recorder wrote no stats; see {out / "logs" / "recorder.log"}')
+    stats = json.loads(stats_path.read_text())
+    say(f'recorded {sum(stats["written"].values())} messages in {time.monotonic() - t0:.1f} s '
+        f'(lost {stats["lost"]}) -> {out / "bag"}')
+    result = {'stats': stats}
+    if analysis:
+        from .analysis.report import analyze_run
+        result['metrics'] = analyze_run(out, scenario)
+        say(f'metrics and figures in {out}')
+    return result
+
+
+def _check_alive(procs) -> None:
+    for name, p in procs.items():
+        if not p.alive():
+            raise ExperimentError(f'{name} exited early (code {p.proc.returncode}):\n'
+                                  + p.output()[-2000:])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog='experiment', description=__doc__.split('\n\n')[0],
+                                 epilog='Shipped scenarios: ros2 pkg prefix rrp3_sim, then '
+                                 'share/rrp3_sim/config/scenarios/ (or `experiment --list`).')
+    ap.add_argument('scenario', nargs='?', help='scenario YAML file, or the name of a shipped one')
+    ap.add_argument('--out', type=Path, help='output directory (default: runs/<time>/<name>)')
+    ap.add_argument('--overwrite', action='store_true', help='replace an existing output directory')
+    ap.add_argument('--no-analysis', action='store_true', help='record only')
+    ap.add_argument('--list', action='store_true', help='list the shipped scenarios and exit')
+    args = ap.parse_args(argv)
+    from .scenario import shipped_scenarios
+    if args.list:
+        for p in shipped_scenarios():
+            print(p.stem, '\t', p)
+        return 0
+    if not args.scenario:
+        ap.error('a scenario is required (see --list)')
+    path = Path(args.scenario)
+    if not path.exists():
+        named = [p for p in shipped_scenarios() if p.stem == args.scenario]
+        path = named[0] if named else path
+    try:
+        scenario = load_scenario(path)
+        out = args.out or Path('runs') / datetime.now().strftime('%Y%m%d_%H%M%S') / scenario.name
+        run(scenario, out, args.overwrite, not args.no_analysis)
+    except (ScenarioError, ExperimentError) as e:
+        print(f'[experiment] error: {e}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print('[experiment] interrupted: nodes stopped, the bag is closed', file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,240 @@
+"""The recorder node: the suite's topics into a rosbag2 bag (rosbags, MCAP or sqlite3).
+
+Writes the CDR bytes as received (no re-serialisation), with each message's
+log time = its simulation time: the header stamp, the Clock's time, or for a
+Float64MultiArray the stamp of its lockstep tag (else the latest /clock).
+A message repeating the previous stamp on its topic (the simulator re-sends
+its first state until a controller answers) is written once.
+
+On SIGINT or SIGTERM it drains what is still arriving, closes the bag (so it
+stays readable with every message up to the signal) and reports received
+versus written counts. It refuses to overwrite an existing bag unless
+overwrite:=true.
+"""
+from __future__ import annotations
+
+import importlib
+import json
+import signal
+import struct
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+from rrp3_controllers import validation as v
+from rrp3_controllers.ros_params import (ParamSpec, ValidatedParameters, final_log, help_text,
+                                         print_help_if_asked)
+from rrp3_controllers.validation import ParameterValueError
+from rrp3_description import interfaces as itf
+from rrp3_description.resources import load_parameter_defaults
+
+from ..bag import STORAGES, SUITE_TOPICS, BagError, BagWriter, typestore
+
+SPECS = (
+    ParamSpec('bag', 'Output bag directory; empty = rrp3_<date>_<time> in the working directory.',
+              read_only=True),
+    ParamSpec('storage', 'mcap or sqlite3.', read_only=True),
+    ParamSpec('topics', 'Topics to record; [""] = all the suite\'s topics: '
+              + ', '.join(SUITE_TOPICS) + '.', read_only=True),
+    ParamSpec('overwrite', 'Replace an existing bag at that path.', read_only=True),
+    ParamSpec('stats_file', 'Also write the received/written counts as JSON here (empty = no).',
+              read_only=True),
+)
+
+
+def build(p: dict) -> dict:
+    topics = [t for t in p['topics'] if t] or list(SUITE_TOPICS)
+    for t in topics:
+        if not isinstance(t, str) or not t.startswith('/'):
+            raise ParameterValueError(f'topics: {t!r} is not an absolute topic name')
+    return {
+        'bag': str(p['bag']) or datetime.now().strftime('rrp3_%Y%m%d_%H%M%S'),
+        'storage': v.choice('storage', p['storage'], tuple(STORAGES)),
+        'topics': topics,
+        'overwrite': bool(p['overwrite']),
+        'stats_file': str(p['stats_file']),
+    }
+
+
+def message_class(typename: str):
+    """The rclpy class of 'pkg/msg/Type'."""
+    pkg, _, name = typename.split('/')
+    return getattr(importlib.import_module(f'{pkg}.msg'), name)
+
+
+def _stamp_reader(typename: str):
+    """A function raw CDR -> stamp [ns] or None, without deserializing."""
+    fields = typestore().fielddefs[typename][1]
+    first = fields[0] if fields else None
+    if typename == 'rosgraph_msgs/msg/Clock' or (
+            first and first[0] == 'header'):
+        def header_stamp(raw):
+            sec, nsec = struct.unpack_from('<iI', raw, 4)
+            return itf.stamp_to_ns(sec, nsec)
+        return header_stamp
+    if typename == 'std_msgs/msg/Float64MultiArray':
+        def tag_stamp(raw):
+            (ndim,) = struct.unpack_from('<I', raw, 4)
+            if ndim == 0:
+                return None
+            (n,) = struct.unpack_from('<I', raw, 8)
+            return itf.parse_tag(bytes(raw[12:12 + n - 1]).decode('utf-8', 'replace'))
+        return tag_stamp
+    return lambda raw: None
+
+
+class RecorderNode:
+    def __init__(self) -> None:
+        from rclpy.node import Node
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        self.node = Node(itf.RECORDER_NODE)
+        self.log = self.node.get_logger()
+        defaults = load_parameter_defaults('rrp3_sim', 'recorder.yaml')
+        self.params = ValidatedParameters(self.node, defaults, SPECS, build)
+        s = self.params.settings
+        try:
+            self.bag = BagWriter(Path(s['bag']), s['storage'], s['overwrite'])
+        except BagError as e:
+            raise ParameterValueError(f'bag: {e}') from None
+        self.path = Path(s['bag'])
+        self.received: dict = {}
+        self.duplicates: dict = {}
+        self.failed: dict = {}
+        self.clock_ns = 0
+        self._last: dict = {}
+        qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
+        # /joint_states last: discovery announces a node's endpoints in order,
+        # so a lockstep simulator that waits to see this subscription (its
+        # min_subscribers) has matched the recorder's other ones already.
+        topics = sorted(s['topics'], key=lambda t: t == itf.JOINT_STATES)
+        for topic in topics:
+            typename = self._typename(topic)
+            if typename is None:
+                continue
+            self.bag.add_topic(topic, typename)
+            self.received[topic] = self.duplicates[topic] = self.failed[topic] = 0
+            self.node.create_subscription(message_class(typename), topic,
+                                          self._callback(topic, typename), qos, raw=True)
+        self.log.info(f'recording {", ".join(self.received)} to {self.path} ({s["storage"]})')
+
+    def _typename(self, topic: str):
+        if topic in SUITE_TOPICS:
+            return SUITE_TOPICS[topic]
+        end = time.monotonic() + 5.0      # another topic: learn its type from the graph
+        while time.monotonic() < end:
+            for name, types in self.node.get_topic_names_and_types():
+                if name == topic and types:
+                    if types[0] not in typestore().fielddefs:
+                        self.log.error(f'{topic}: type {types[0]} unknown to the typestore; '
+                                       'not recorded')
+                        return None
+                    return types[0]
+            time.sleep(0.1)
+        self.log.error(f'{topic}: no publisher seen within 5 s, its type is unknown; not recorded')
+        return None
+
+    def _callback(self, topic: str, typename: str):
+        stamp_of = _stamp_reader(typename)
+        is_clock = topic == itf.CLOCK
+
+        def cb(raw) -> None:
+            self.received[topic] += 1
+            try:
+                own = stamp_of(raw)
+            except (struct.error, UnicodeDecodeError):
+                own = None
+            if own is None:
+                t = self.clock_ns
+            else:
+                t = own
+                if is_clock:
+                    self.clock_ns = own
+                if self._last.get(topic) == own:
+                    self.duplicates[topic] += 1      # a re-sent message: keep one copy
+                    return
+                self._last[topic] = own
+            try:
+                self.bag.write(topic, t, raw)
+            except Exception as e:  # noqa: BLE001 - count, say why, keep recording
+                self.failed[topic] += 1
+                self.log.error(f'{topic}: message not written: {e}')
+        return cb
+
+    def stats(self) -> dict:
+        return {'bag': str(self.path), 'received': dict(self.received),
+                'written': dict(self.bag.written), 'duplicates_skipped': dict(self.duplicates),
+                'failed': dict(self.failed),
+                'lost': sum(self.failed.values())}
+
+    def close(self) -> None:
+        self.bag.close()
+        st = self.stats()
+        f = self.params.settings['stats_file']
+        if f:
+            Path(f).write_text(json.dumps(st, indent=2))
+        final_log(self.node.get_name(),
+                  f'recorder: closed {self.path}: received {sum(st["received"].values())}, '
+                  f'written {sum(st["written"].values())}, duplicates skipped '
+                  f'{sum(st["duplicates_skipped"].values())}, failed {st["lost"]} '
+                  f'({", ".join(f"{k}: {n}" for k, n in st["written"].items())})')
+
+    def destroy_node(self) -> None:
+        self.node.destroy_node()
+
+
+def _help() -> str:
+    return help_text('recorder', __doc__.split('\n\n')[0].strip(),
+                     load_parameter_defaults('rrp3_sim', 'recorder.yaml'), SPECS,
+                     'topics: subscribes to the recorded topics (raw CDR)\n')
+
+
+def main(args=None) -> int:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    argv = sys.argv if args is None else args
+    print_help_if_asked(argv, _help)
+    # Our own signal handling: a signal only asks the loop to stop, so that
+    # the bag is drained and closed before the context goes away.
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda s, f: stop.append(s))
+    rec = None
+    code = 0
+    try:
+        rec = RecorderNode()
+        ex = SingleThreadedExecutor()
+        ex.add_node(rec.node)
+        last_report = time.monotonic()
+        while not stop:
+            ex.spin_once(timeout_sec=0.1)
+            if time.monotonic() - last_report > 10.0:
+                last_report = time.monotonic()
+                rec.log.info(f'recorder: {sum(rec.bag.written.values())} messages written')
+        # Drain: keep taking messages until none came for 0.3 s (5 s at most).
+        end = time.monotonic() + 5.0
+        idle_since = time.monotonic()
+        count = sum(rec.received.values())
+        while time.monotonic() < end and time.monotonic() - idle_since < 0.3:
+            ex.spin_once(timeout_sec=0.05)
+            n = sum(rec.received.values())
+            if n != count:
+                count, idle_since = n, time.monotonic()
+    except ParameterValueError as e:
+        print(f'[ERROR] invalid parameter: {e}', file=sys.stderr, flush=True)
+        code = 2
+    finally:
+        if rec is not None:
+            rec.close()
+            rec.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

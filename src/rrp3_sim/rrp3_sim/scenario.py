@@ -1,0 +1,165 @@
+"""Scenarios: one YAML file describes one experiment, validated on load.
+
+A scenario file (see config/scenarios/*.yaml)::
+
+    name: joint_pd_gravity           # optional; default: the file's stem
+    description: Report 5.1 ...      # optional, one line
+    duration: 3.0                    # s of simulation time (> 0)
+    simulator:                       # simulator parameters (simulator --help)
+      initial_positions: [0.0, -0.15, 0.0]
+      wall: {enabled: true, stiffness: 2000.0}
+    controller:                      # controller parameters (controller --help)
+      controller: joint_pd_gravity   # the law
+      q_desired: [0.6, -0.05, 0.4]   # the reference
+    record: [/joint_states, ...]     # optional; default: all the suite's topics
+
+Values not given keep the nodes' defaults (their config YAMLs). Lockstep is
+the default mode of a scenario, so that a rerun gives the same bag. Every key
+is checked with the nodes' own validation, and an error names the file, the
+key and what was expected.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from rrp3_controllers.validation import ParameterValueError
+from rrp3_description.resources import flatten, load_parameter_defaults
+
+from .bag import SUITE_TOPICS
+
+TOP_KEYS = {'name', 'description', 'duration', 'simulator', 'controller', 'record'}
+#: Simulator parameters the runner sets itself.
+RUNNER_OWNED = {'end_time', 'min_subscribers'}
+
+
+class ScenarioError(ValueError):
+    """A scenario file is invalid; the message names the file and the key."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    path: Path
+    name: str
+    description: str
+    duration: float
+    simulator: dict = field(default_factory=dict)    #: resolved: every parameter, dotted names
+    controller: dict = field(default_factory=dict)   #: resolved: every parameter, dotted names
+    record: tuple = tuple(SUITE_TOPICS)
+
+    @property
+    def law(self) -> str:
+        return self.controller['controller']
+
+
+def _fail(path: Path, key: str, why: str):
+    raise ScenarioError(f'{path}: {key}: {why}')
+
+
+def _resolve_simulator(path: Path, given: dict) -> dict:
+    from .nodes.simulator import build_settings
+    defaults = load_parameter_defaults('rrp3_sim', 'simulator.yaml')
+    defaults['mode'] = 'lockstep'
+    flat = flatten(given)
+    for k in flat:
+        if k not in defaults:
+            _fail(path, f'simulator.{k}', 'unknown parameter; expected one of '
+                  + ', '.join(sorted(set(defaults) - RUNNER_OWNED)))
+        if k in RUNNER_OWNED:
+            _fail(path, f'simulator.{k}', 'set by the experiment runner (from duration); remove it')
+    resolved = {**defaults, **flat}
+    try:
+        build_settings(resolved)
+    except ParameterValueError as e:
+        _fail(path, 'simulator', str(e))
+    return resolved
+
+
+def _resolve_controller(path: Path, given: dict) -> dict:
+    from rrp3_description import load_robot
+    from rrp3_controllers.laws import LAWS
+    from rrp3_controllers.node import COMMON_SPECS, LAW_SPECS, node_defaults
+
+    flat = flatten(given)
+    name = flat.get('controller')
+    if name is None:
+        _fail(path, 'controller.controller', f'missing; expected one of {", ".join(LAWS)}')
+    if name not in LAWS:
+        _fail(path, 'controller.controller', f'unknown law {name!r}; expected one of '
+              + ', '.join(LAWS))
+    law = LAWS[name]
+    allowed = {s.name for s in COMMON_SPECS} | set(law.parameters)
+    for k in flat:
+        if k not in allowed:
+            _fail(path, f'controller.{k}', f'not a parameter of {name}; expected one of '
+                  + ', '.join(sorted(allowed)))
+    defaults = {k: v for k, v in node_defaults(name).items() if k in allowed}
+    resolved = {**defaults, **flat}
+    try:
+        law(load_robot(), **{k: resolved[k] for k in law.parameters})
+    except ParameterValueError as e:
+        _fail(path, 'controller', str(e))
+    return resolved
+
+
+def load_scenario(path) -> Scenario:
+    """Read and validate a scenario file."""
+    path = Path(path)
+    try:
+        doc = yaml.safe_load(path.read_text(encoding='utf-8'))
+    except OSError as e:
+        raise ScenarioError(f'{path}: cannot read: {e.strerror}') from None
+    except yaml.YAMLError as e:
+        raise ScenarioError(f'{path}: not valid YAML: {e}') from None
+    if not isinstance(doc, dict):
+        raise ScenarioError(f'{path}: expected a mapping with keys {", ".join(sorted(TOP_KEYS))}')
+    for k in doc:
+        if k not in TOP_KEYS:
+            _fail(path, str(k), f'unknown key; expected one of {", ".join(sorted(TOP_KEYS))}')
+    duration = doc.get('duration')
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not duration > 0:
+        _fail(path, 'duration', f'expected seconds of simulation time > 0, got {duration!r}')
+    for k in ('simulator', 'controller'):
+        if not isinstance(doc.get(k, {}), dict):
+            _fail(path, k, f'expected a mapping of {k} parameters')
+    record = doc.get('record', list(SUITE_TOPICS))
+    if not isinstance(record, list) or not record or not all(
+            isinstance(t, str) and t.startswith('/') for t in record):
+        _fail(path, 'record', 'expected a non-empty list of absolute topic names')
+    name = doc.get('name', path.stem)
+    if not isinstance(name, str) or not name or '/' in name:
+        _fail(path, 'name', f'expected a non-empty name without "/", got {name!r}')
+    return Scenario(
+        path=path, name=name, description=str(doc.get('description', '')),
+        duration=float(duration),
+        simulator=_resolve_simulator(path, doc.get('simulator', {})),
+        controller=_resolve_controller(path, doc.get('controller') or {}),
+        record=tuple(record))
+
+
+def params_file(node_params: dict) -> str:
+    """A ROS 2 params file (``/**: ros__parameters:``) of dotted parameters."""
+    tree: dict = {}
+    for k, v in node_params.items():
+        *heads, last = k.split('.')
+        d = tree
+        for h in heads:
+            d = d.setdefault(h, {})
+        d[last] = _uniform(v)
+    return yaml.safe_dump({'/**': {'ros__parameters': tree}}, sort_keys=False)
+
+
+def _uniform(v):
+    """Lists of numbers as all floats (a params file can't mix ints and doubles)."""
+    if isinstance(v, (list, tuple)) and any(isinstance(x, float) for x in v):
+        return [float(x) for x in v]
+    return list(v) if isinstance(v, tuple) else v
+
+
+def shipped_scenarios() -> list[Path]:
+    """The scenario files this package ships, in the report's order."""
+    from rrp3_description.resources import share_file
+    d = share_file('rrp3_sim', 'config', 'scenarios')
+    return sorted(d.glob('*.yaml'))
