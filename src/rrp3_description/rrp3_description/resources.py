@@ -21,11 +21,10 @@ class ResourceNotFoundError(FileNotFoundError):
 def _share_dirs(package: str) -> list[Path]:
     dirs: list[Path] = []
     try:
-        from ament_index_python.packages import (PackageNotFoundError,
-                                                 get_package_share_directory)
+        from ament_index_python.packages import get_package_share_directory
         try:
             dirs.append(Path(get_package_share_directory(package)))
-        except (PackageNotFoundError, ValueError, LookupError, OSError):
+        except Exception:  # noqa: BLE001 - not in the index, or AMENT_PREFIX_PATH unset
             pass
     except ImportError:
         pass

@@ -1,0 +1,16 @@
+"""rrp3_description: the pure-Python model of the RRP3 arm (no ROS imports).
+
+Public API (see README.md)::
+
+    from rrp3_description import load_robot, UnreachableError, RobotDescriptionError
+    robot = load_robot()          # the packaged config/robot.yaml
+"""
+from .errors import RepresentationSingularityError, RobotDescriptionError, UnreachableError
+from .linalg import damped_least_squares
+from .params import RobotParams, load_params
+from .paths import packaged_robot_yaml
+from .robot import Robot, load_robot
+
+__all__ = ["load_robot", "Robot", "RobotParams", "load_params", "packaged_robot_yaml",
+           "damped_least_squares", "RobotDescriptionError", "UnreachableError",
+           "RepresentationSingularityError"]

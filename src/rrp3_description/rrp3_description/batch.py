@@ -1,0 +1,53 @@
+"""Helpers shared by the kernels: scalar vs. vectorised evaluation.
+
+Every kernel is written once on *components* (3-vectors spelled out as x, y,
+z).  A component is a Python float for one state (fast: no numpy call in the
+inner loops) or a numpy array of shape (N,) for N states (vectorised).
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, NamedTuple, Sequence
+
+import numpy as np
+
+__all__ = ["Backend", "SCALAR", "VECTOR", "split", "pack", "backend_for"]
+
+
+def _sign(x: float) -> float:
+    return (x > 0.0) - (x < 0.0)
+
+
+class Backend(NamedTuple):
+    """Elementwise functions for the component type."""
+    cos: Callable[[Any], Any]
+    sin: Callable[[Any], Any]
+    sign: Callable[[Any], Any]
+
+
+SCALAR = Backend(math.cos, math.sin, _sign)
+VECTOR = Backend(np.cos, np.sin, np.sign)
+
+
+def backend_for(batch: int | None) -> Backend:
+    return SCALAR if batch is None else VECTOR
+
+
+def split(x: Any, n: int, name: str = "q") -> tuple[list, int | None]:
+    """Shape (n,) -> (list of n floats, None); shape (N, n) -> (n arrays (N,), N)."""
+    a = np.asarray(x, dtype=float)
+    if a.shape == (n,):
+        return a.tolist(), None
+    if a.ndim == 2 and a.shape[1] == n:
+        return list(np.ascontiguousarray(a.T)), a.shape[0]
+    raise ValueError(f"{name} must have shape ({n},) or (N, {n}), got {a.shape}")
+
+
+def pack(flat: Sequence[Any], shape: tuple[int, ...], batch: int | None) -> np.ndarray:
+    """Components (row-major) -> array of ``shape`` or ``(batch,) + shape``."""
+    if batch is None:
+        return np.array(flat, dtype=float).reshape(shape)
+    out = np.empty((batch, len(flat)))
+    for k, v in enumerate(flat):
+        out[:, k] = v
+    return out.reshape((batch,) + shape)

@@ -1,0 +1,275 @@
+"""Robot parameters: immutable dataclasses and the validating robot.yaml loader.
+
+Units are SI (REP 103): m, rad, kg, kg m^2, N, N m, s.  The YAML layout is
+documented in ``config/robot.yaml``.  Every error is a
+:class:`RobotDescriptionError` naming the file, the field path and what was
+expected.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import yaml
+
+from .angles import parse_angle
+from .errors import RobotDescriptionError
+
+__all__ = [
+    "DHRow", "JointLimits", "Inertia", "LinkParams", "MotorParams", "FrictionParams",
+    "JointParams", "RobotParams", "load_params", "params_from_dict",
+]
+
+JointType = Literal["revolute", "prismatic"]
+
+
+@dataclass(frozen=True)
+class DHRow:
+    """Standard DH row (Siciliano sec. 2.8.2): A = Rz(theta) Tz(d) Tx(a) Rx(alpha).
+
+    a, d in m; alpha, theta in rad.  For a joint row, theta (revolute) or d
+    (prismatic) is the constant offset added to the joint variable.
+    """
+    a: float
+    alpha: float
+    d: float
+    theta: float
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Position limits (rad or m), velocity (rad/s or m/s), effort (N m or N)."""
+    lower: float
+    upper: float
+    velocity: float
+    effort: float
+
+
+@dataclass(frozen=True)
+class Inertia:
+    """Inertia tensor about the link's centre of mass, link DH-frame axes, kg m^2."""
+    ixx: float
+    iyy: float
+    izz: float
+    ixy: float
+    ixz: float
+    iyz: float
+
+    @property
+    def matrix(self) -> np.ndarray:
+        """The symmetric 3x3 tensor."""
+        return np.array([[self.ixx, self.ixy, self.ixz],
+                         [self.ixy, self.iyy, self.iyz],
+                         [self.ixz, self.iyz, self.izz]])
+
+
+@dataclass(frozen=True, eq=False)
+class LinkParams:
+    """A link: mass (kg), centre of mass (m, in its DH frame, read-only (3,)), inertia."""
+    name: str
+    mass: float
+    com: np.ndarray
+    inertia: Inertia
+
+
+@dataclass(frozen=True)
+class MotorParams:
+    """Joint motor (Siciliano sec. 7.3): gear ratio k_r (-), rotor spin inertia
+    I_m (kg m^2, about the rotor axis), rotor mass m_m (kg)."""
+    gear_ratio: float = 0.0
+    rotor_inertia: float = 0.0
+    rotor_mass: float = 0.0
+
+
+@dataclass(frozen=True)
+class FrictionParams:
+    """Joint friction tau_f = F_v qd + F_s sign(qd): viscous F_v (N m s/rad or
+    N s/m), Coulomb F_s (N m or N)."""
+    viscous: float = 0.0
+    coulomb: float = 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class JointParams:
+    """One joint, its DH row, limits, the link it moves, motor and friction."""
+    name: str
+    type: JointType
+    dh: DHRow
+    limits: JointLimits
+    link: LinkParams
+    motor: MotorParams
+    friction: FrictionParams
+
+    @property
+    def revolute(self) -> bool:
+        return self.type == "revolute"
+
+
+@dataclass(frozen=True, eq=False)
+class RobotParams:
+    """The whole parameter tree of robot.yaml (gravity: read-only (3,), m/s^2, base frame)."""
+    name: str
+    base_frame: str
+    ee_frame: str
+    gravity: np.ndarray
+    base_dh: DHRow
+    joints: tuple[JointParams, ...]
+    ee_dh: DHRow
+    source: str
+
+
+def load_params(path: str | Path) -> RobotParams:
+    """Read and validate a robot.yaml file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise RobotDescriptionError(f"{path}: cannot read the file: {exc.strerror or exc}") from exc
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise RobotDescriptionError(f"{path}: not valid YAML: {exc}") from exc
+    return params_from_dict(data, source=str(path))
+
+
+def params_from_dict(data: Any, source: str = "<dict>") -> RobotParams:
+    """Validate an already-parsed YAML tree (``source`` names it in errors)."""
+    return _Reader(source).robot(data)
+
+
+_KEYS_JOINT = {"name", "type", "dh", "limits", "link", "motor", "friction"}
+
+
+class _Reader:
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, path: str, expected: str, got: Any = None, show: bool = True) -> RobotDescriptionError:
+        tail = f", got {got!r}" if show else ""
+        return RobotDescriptionError(f"{self.source}: {path}: expected {expected}{tail}")
+
+    def mapping(self, data: Any, path: str, required: set[str], optional: set[str] = frozenset()) -> dict:
+        if not isinstance(data, dict):
+            raise self.fail(path or "<top level>", "a mapping", data)
+        missing = sorted(required - data.keys())
+        if missing:
+            where = f"{path}.{missing[0]}" if path else missing[0]
+            raise RobotDescriptionError(f"{self.source}: {where}: missing; expected this required key")
+        if path:  # top level may carry sections of other packages
+            unknown = sorted(set(data) - required - set(optional))
+            if unknown:
+                raise self.fail(f"{path}.{unknown[0]}", f"no such key (allowed: {', '.join(sorted(required | set(optional)))})", show=False)
+        return data
+
+    def number(self, value: Any, path: str, *, angle: bool = False, check: str = "") -> float:
+        if angle:
+            try:
+                x = parse_angle(value)
+            except ValueError as exc:
+                raise RobotDescriptionError(f"{self.source}: {path}: expected {exc}") from None
+        elif isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(path, "a number", value)
+        else:
+            x = float(value)
+        if not math.isfinite(x):
+            raise self.fail(path, "a finite number", value)
+        if check == "positive" and not x > 0:
+            raise self.fail(path, "a positive number", value)
+        if check == "nonnegative" and not x >= 0:
+            raise self.fail(path, "a non-negative number", value)
+        return x
+
+    def string(self, value: Any, path: str) -> str:
+        if not isinstance(value, str) or not value:
+            raise self.fail(path, "a non-empty string", value)
+        return value
+
+    def vector3(self, value: Any, path: str) -> np.ndarray:
+        if not isinstance(value, (list, tuple)) or len(value) != 3:
+            raise self.fail(path, "a list of 3 numbers", value)
+        arr = np.array([self.number(v, f"{path}[{i}]") for i, v in enumerate(value)])
+        arr.setflags(write=False)
+        return arr
+
+    def dh(self, data: Any, path: str) -> DHRow:
+        d = self.mapping(data, path, {"a", "alpha", "d", "theta"})
+        return DHRow(a=self.number(d["a"], f"{path}.a"),
+                     alpha=self.number(d["alpha"], f"{path}.alpha", angle=True),
+                     d=self.number(d["d"], f"{path}.d"),
+                     theta=self.number(d["theta"], f"{path}.theta", angle=True))
+
+    def limits(self, data: Any, path: str, revolute: bool) -> JointLimits:
+        d = self.mapping(data, path, {"lower", "upper", "velocity", "effort"})
+        lo = self.number(d["lower"], f"{path}.lower", angle=revolute)
+        hi = self.number(d["upper"], f"{path}.upper", angle=revolute)
+        if lo > hi:
+            raise self.fail(f"{path}.lower", f"lower <= upper (upper = {hi!r})", d["lower"])
+        return JointLimits(lower=lo, upper=hi,
+                           velocity=self.number(d["velocity"], f"{path}.velocity", check="positive"),
+                           effort=self.number(d["effort"], f"{path}.effort", check="positive"))
+
+    def inertia(self, data: Any, path: str) -> Inertia:
+        keys = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
+        d = self.mapping(data, path, set(keys))
+        inertia = Inertia(*(self.number(d[k], f"{path}.{k}") for k in keys))
+        moments = np.linalg.eigvalsh(inertia.matrix)
+        if moments[0] <= 0:
+            raise self.fail(path, f"a positive definite tensor (principal moments {moments.tolist()})", show=False)
+        tol = 1e-12 * moments[2]
+        if moments[0] + moments[1] < moments[2] - tol:
+            raise self.fail(path, "principal moments satisfying the triangle inequality "
+                            f"(I1 + I2 >= I3; got {moments.tolist()})", show=False)
+        return inertia
+
+    def link(self, data: Any, path: str) -> LinkParams:
+        d = self.mapping(data, path, {"name", "mass", "com", "inertia"})
+        return LinkParams(name=self.string(d["name"], f"{path}.name"),
+                          mass=self.number(d["mass"], f"{path}.mass", check="positive"),
+                          com=self.vector3(d["com"], f"{path}.com"),
+                          inertia=self.inertia(d["inertia"], f"{path}.inertia"))
+
+    def motor(self, data: Any, path: str) -> MotorParams:
+        if data is None:
+            return MotorParams()
+        d = self.mapping(data, path, set(), {"gear_ratio", "rotor_inertia", "rotor_mass"})
+        return MotorParams(**{k: self.number(v, f"{path}.{k}", check="nonnegative") for k, v in d.items()})
+
+    def friction(self, data: Any, path: str) -> FrictionParams:
+        if data is None:
+            return FrictionParams()
+        d = self.mapping(data, path, set(), {"viscous", "coulomb"})
+        return FrictionParams(**{k: self.number(v, f"{path}.{k}", check="nonnegative") for k, v in d.items()})
+
+    def joint(self, data: Any, path: str) -> JointParams:
+        d = self.mapping(data, path, _KEYS_JOINT - {"motor", "friction"}, {"motor", "friction"})
+        jtype = d["type"]
+        if jtype not in ("revolute", "prismatic"):
+            raise self.fail(f"{path}.type", "'revolute' or 'prismatic'", jtype)
+        return JointParams(name=self.string(d["name"], f"{path}.name"), type=jtype,
+                           dh=self.dh(d["dh"], f"{path}.dh"),
+                           limits=self.limits(d["limits"], f"{path}.limits", jtype == "revolute"),
+                           link=self.link(d["link"], f"{path}.link"),
+                           motor=self.motor(d.get("motor"), f"{path}.motor"),
+                           friction=self.friction(d.get("friction"), f"{path}.friction"))
+
+    def robot(self, data: Any) -> RobotParams:
+        d = self.mapping(data, "", {"name", "base_frame", "ee_frame", "gravity", "base_dh", "joints", "ee_dh"})
+        joints_data = d["joints"]
+        if not isinstance(joints_data, list) or not joints_data:
+            raise self.fail("joints", "a non-empty list of joints", joints_data)
+        joints = tuple(self.joint(j, f"joints[{i}]") for i, j in enumerate(joints_data))
+        for what, names in (("name", [j.name for j in joints]), ("link.name", [j.link.name for j in joints])):
+            for i, n in enumerate(names):
+                if n in names[:i]:
+                    raise self.fail(f"joints[{i}].{what}", "a unique name", n)
+        return RobotParams(name=self.string(d["name"], "name"),
+                           base_frame=self.string(d["base_frame"], "base_frame"),
+                           ee_frame=self.string(d["ee_frame"], "ee_frame"),
+                           gravity=self.vector3(d["gravity"], "gravity"),
+                           base_dh=self.dh(d["base_dh"], "base_dh"),
+                           joints=joints,
+                           ee_dh=self.dh(d["ee_dh"], "ee_dh"),
+                           source=self.source)
