@@ -19,6 +19,7 @@ setup:
 
 demo: setup
 	$(VENV)/bin/rrp3-model-report
+	$(VENV)/bin/rrp3-demo
 
 model: setup
 	$(VENV)/bin/rrp3-model-report

@@ -33,6 +33,7 @@ setup(
             'analyze = rrp3_sim.analysis.cli:main',
             'rrp3-analyze = rrp3_sim.analysis.cli:main',
             'rrp3-simulator = rrp3_sim.nodes.simulator:main',
+            'rrp3-demo = rrp3_sim.demo:main',
         ],
     },
 )

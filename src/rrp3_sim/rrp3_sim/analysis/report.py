@@ -51,7 +51,7 @@ def analyze_bag(bag_path: Path, fig_dir: Path, scenario=None) -> dict:
         out['controller'] = cs['controller']
         out['space'] = 'task' if task else 'joint'
         out['error'] = {
-            'unit': 'm' if task else 'rad | m',
+            'unit': 'm' if task else 'rad or m',
             'final_norm': metrics.final_error(e),
             'final': e[-1],
             'rms_norm': metrics.rms_error(e),

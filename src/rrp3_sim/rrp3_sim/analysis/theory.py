@@ -26,7 +26,7 @@ class Prediction:
             scale = max(float(np.max(np.abs(predicted))), 1e-12)
             out.append({'quantity': quantity, 'predicted': predicted.tolist(),
                         'measured': measured.tolist(), 'max_abs_difference': diff,
-                        'agreement': f'{100.0 * diff / scale:.2f} % of |predicted|'
+                        'agreement': f'{100.0 * diff / scale:.2f} % of the prediction'
                         + (' (within tolerance)' if diff <= tol * scale else ' (OUTSIDE tolerance)')})
         return out
 
