@@ -76,3 +76,8 @@ def parse_tag(label: str) -> Optional[int]:
     if not dot or not sec.isdigit() or not nsec.isdigit() or len(nsec) != 9:
         return None
     return stamp_to_ns(int(sec), int(nsec))
+
+#: History depth of the suite's publishers (reliable, keep-last). A reliable
+#: subscriber that falls behind by up to this many messages (10 s at 1 kHz),
+#: such as the recorder on a busy machine, still receives every message.
+PUBLISHER_DEPTH = 10000

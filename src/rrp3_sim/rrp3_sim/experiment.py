@@ -53,7 +53,7 @@ class ClockWatch:
         self.node = rclpy.create_node('experiment', context=self.ctx)
         self.t = -1.0
         self.node.create_subscription(Clock, itf.CLOCK, self._on_clock,
-                                      QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+                                      QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         self.ex = SingleThreadedExecutor(context=self.ctx)
         self.ex.add_node(self.node)
         self._stop = False
@@ -128,24 +128,21 @@ def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool =
             time.sleep(0.05)
         start('simulator')
         say('waiting for the first answered state')
-        while watch.t < 0.0:
-            _check_alive(procs)
-            if time.monotonic() > end:
-                raise ExperimentError(f'no /clock from the simulator within {CONNECT_TIMEOUT_S:g} s; '
-                                      f'see {out / "logs"}')
-            time.sleep(0.05)
-        last = 0.0
         sim = procs['simulator']
+        last = time.monotonic()
         while sim.alive():
             for name in ('controller', 'recorder'):
                 if not procs[name].alive():
                     raise ExperimentError(f'{name} exited early (code {procs[name].proc.returncode}):\n'
                                           + procs[name].output()[-2000:])
-            if time.monotonic() - last >= 1.0:
-                last = time.monotonic()
-                wall = last - t0
-                say(f't = {max(watch.t, 0.0):6.2f} / {scenario.duration:g} s sim '
-                    f'({wall:5.1f} s wall)')
+            now = time.monotonic()
+            if watch.t < 0.0 and now - t0 > CONNECT_TIMEOUT_S:
+                raise ExperimentError(f'no /clock from the simulator within {CONNECT_TIMEOUT_S:g} s; '
+                                      f'see {out / "logs"}')
+            if now - last >= 1.0:
+                last = now
+                sim_t = f'{watch.t:6.2f}' if watch.t >= 0.0 else '  ... '
+                say(f't = {sim_t} / {scenario.duration:g} s sim ({now - t0:5.1f} s wall)')
             time.sleep(0.05)
         if sim.proc.returncode != 0:
             raise ExperimentError(f'simulator exited with code {sim.proc.returncode}:\n'

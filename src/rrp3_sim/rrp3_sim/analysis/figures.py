@@ -24,12 +24,13 @@ def _grid(plt, title: str, n: int = 3):
 
 
 def joints(path: Path, title: str, t, q, ref=None) -> Path:
+    """q(t); ref: optional (t_ref, q_ref) of the reference."""
     plt = _plt()
     fig, axs = _grid(plt, f'{title}: joint positions')
     for i, ax in enumerate(axs):
         ax.plot(t, q[:, i], label='measured')
         if ref is not None:
-            ax.plot(t[:len(ref)], ref[:, i], '--', label='reference')
+            ax.plot(ref[0], ref[1][:, i], '--', label='reference')
         ax.set_ylabel(JOINT_LABELS[i])
         ax.grid(True, alpha=0.3)
         ax.legend(loc='best', fontsize=8)
@@ -95,7 +96,7 @@ def task(path: Path, title: str, t, x, x_ref=None) -> Path:
     for i, ax in enumerate(axs):
         ax.plot(t, x[:, i], label='measured')
         if x_ref is not None:
-            ax.plot(t[:len(x_ref)], x_ref[:, i], '--', label='reference')
+            ax.plot(t, x_ref[:, i], '--', label='reference')
         ax.set_ylabel(f'{AXES[i]} [m]')
         ax.grid(True, alpha=0.3)
         ax.legend(loc='best', fontsize=8)

@@ -38,8 +38,9 @@ def analyze_bag(bag_path: Path, fig_dir: Path, scenario=None) -> dict:
         'messages': {k: len(v) for k, v in bag.topics.items()},
         'duration_s': float(js.t[-1] - js.t[0]),
     }
+    joint_ref = cs if cs is not None and cs['space'] == 0 else None
     figs = [figures.joints(fig_dir / 'joints.png', title, js.t, js['q'],
-                           cs['reference'] if cs is not None and cs['space'] == 0 else None),
+                           None if joint_ref is None else (joint_ref.t, joint_ref['reference'])),
             figures.efforts(fig_dir / 'efforts.png', title, js.t, js['effort'], robot.effort_limit)]
     energy = robot.kinetic_energy(js['q'], js['qd']) + robot.potential_energy(js['q'])
     out['energy_J'] = {'initial': float(energy[0]), 'final': float(energy[-1]),

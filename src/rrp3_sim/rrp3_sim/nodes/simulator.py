@@ -180,7 +180,7 @@ class SimulatorNode:
         self.sensor = ForceSensor(self.plant.h, s.noise_std, s.filter_cutoff, s.seed)
         self.n = len(robot.joint_names)
 
-        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+        reliable = QoSProfile(depth=itf.PUBLISHER_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                               history=HistoryPolicy.KEEP_LAST)
         self._JointState, self._Clock = JointState, Clock
         self.pub_js = self.node.create_publisher(JointState, itf.JOINT_STATES, reliable)
@@ -363,6 +363,8 @@ class SimulatorNode:
                 next_t = time.perf_counter_ns()   # far behind (e.g. suspended): do not race
         if self.diverged:
             self._hold_after_divergence(executor)
+        elif rclpy.ok():
+            self.flush()
 
     def _wait_answer(self, executor, timeout_s: float, republish_s: Optional[float]) -> bool:
         """Spin until the awaited answer arrives or timeout_s (wall) passes."""
@@ -424,6 +426,12 @@ class SimulatorNode:
             self._wait_answer(executor, timeout, None)
         if self.diverged:
             self._hold_after_divergence(executor)
+
+    def flush(self, timeout_s: float = 5.0) -> None:
+        """Wait until every reliable subscriber acknowledged what was published."""
+        from rclpy.duration import Duration
+        for pub in (self.pub_js, self.pub_wrench, self.pub_pose, self.pub_clock):
+            pub.wait_for_all_acked(Duration(seconds=timeout_s))
 
     def close(self) -> None:
         s = self.params.settings
