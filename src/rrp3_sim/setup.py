@@ -34,6 +34,7 @@ setup(
             'rrp3-analyze = rrp3_sim.analysis.cli:main',
             'rrp3-simulator = rrp3_sim.nodes.simulator:main',
             'rrp3-demo = rrp3_sim.demo:main',
+            'demo = rrp3_sim.demo:main',
         ],
     },
 )

@@ -71,8 +71,14 @@ def _resolve_simulator(path: Path, given: dict) -> dict:
             _fail(path, f'simulator.{k}', 'set by the experiment runner (from duration); remove it')
     resolved = {**defaults, **flat}
     try:
-        build_settings(resolved)
+        st = build_settings(resolved)
     except ParameterValueError as e:
+        _fail(path, 'simulator', str(e))
+    from rrp3_description import load_robot
+    from .plant import Plant, PlantError
+    try:
+        Plant(load_robot(st.robot_file or None), st.step_ns, st.integrator, st.wall, st.q0, st.qd0)
+    except (PlantError, OSError, ValueError) as e:
         _fail(path, 'simulator', str(e))
     return resolved
 

@@ -1,0 +1,63 @@
+"""Scenario files: the shipped ones load; bad ones name the file, the key and what is expected."""
+import pytest
+import yaml
+
+from rrp3_sim.scenario import ScenarioError, load_scenario, params_file, shipped_scenarios
+
+
+def test_every_shipped_scenario_is_valid_and_lockstep():
+    paths = shipped_scenarios()
+    assert len(paths) >= 2
+    names = set()
+    for p in paths:
+        s = load_scenario(p)
+        assert s.simulator['mode'] == 'lockstep' and s.duration > 0
+        names.add(s.name)
+    assert len(names) == len(paths)
+
+
+BASE = {'duration': 1.0, 'controller': {'controller': 'joint_pd_gravity'}}
+
+
+@pytest.mark.parametrize('change, key, expected', [
+    ({'durationn': 1.0}, 'durationn', 'unknown key'),
+    ({'duration': -1.0}, 'duration', 'expected seconds of simulation time > 0'),
+    ({'duration': 'long'}, 'duration', 'expected seconds'),
+    ({'simulator': {'rat': 1000.0}}, 'simulator.rat', 'unknown parameter'),
+    ({'simulator': {'rate': 0.0}}, 'simulator', 'rate must be > 0'),
+    ({'simulator': {'initial_positions': [0.0, 0.5, 0.0]}}, 'simulator', 'outside the limits'),
+    ({'simulator': {'wall': {'enabled': True, 'normal': [0, 0, 0]}}}, 'simulator', 'non-zero'),
+    ({'simulator': {'end_time': 2.0}}, 'simulator.end_time', 'set by the experiment runner'),
+    ({'controller': {'controller': 'pid'}}, 'controller.controller', 'unknown law'),
+    ({'controller': {'q_desired': [0, 0, 0]}}, 'controller.controller', 'missing'),
+    ({'controller': {'controller': 'joint_pd_gravity', 'kf': [1, 1, 1]}}, 'controller.kf',
+     'not a parameter of joint_pd_gravity'),
+    ({'controller': {'controller': 'joint_pd_gravity', 'kd': [1.0, 2.0]}}, 'controller',
+     'kd must have 3 values'),
+    ({'record': ['joint_states']}, 'record', 'absolute topic names'),
+])
+def test_bad_scenarios_name_file_key_and_expectation(tmp_path, change, key, expected):
+    doc = {**BASE, **change}
+    path = tmp_path / 'bad.yaml'
+    path.write_text(yaml.safe_dump(doc))
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(path)
+    msg = str(err.value)
+    assert msg.startswith(f'{path}: {key}:') and expected in msg, msg
+
+
+def test_unreadable_and_non_yaml_files(tmp_path):
+    with pytest.raises(ScenarioError, match='cannot read'):
+        load_scenario(tmp_path / 'missing.yaml')
+    p = tmp_path / 'x.yaml'
+    p.write_text('duration: [1\n')
+    with pytest.raises(ScenarioError, match='not valid YAML'):
+        load_scenario(p)
+
+
+def test_params_file_nests_dotted_names_and_unifies_number_types():
+    text = params_file({'wall.enabled': True, 'wall.point': [0, 0.5, 1], 'rate': 1000.0})
+    doc = yaml.safe_load(text)
+    p = doc['/**']['ros__parameters']
+    assert p == {'wall': {'enabled': True, 'point': [0.0, 0.5, 1.0]}, 'rate': 1000.0}
+    assert all(isinstance(x, float) for x in p['wall']['point'])
