@@ -192,3 +192,40 @@ def test_wall_contact_at_rest_force_is_stiffness_times_penetration(ros):
     assert delta > 1e-3
     f = np.array([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z])
     np.testing.assert_allclose(f, k * delta * np.array(normal), rtol=1e-6, atol=1e-6)
+
+
+def test_bad_parameters_are_refused_with_the_reason(ros):
+    # At start: the node exits with status 2 and says why.
+    for exe, params, words in (
+            ('controller', {'controller': 'pid'}, ['unknown law', 'joint_pd_gravity']),
+            ('controller', {'kp': [1.0, -1.0, 1.0]}, ['kp must be >= 0']),
+            ('simulator', {'rate': -5.0}, ['rate must be > 0']),
+            ('simulator', {'initial_positions': [0.0, 0.2, 0.0]}, ['outside the limits'])):
+        child = ros.start(f'bad_{exe}', exe, params=params)
+        child.proc.wait(timeout=30)
+        out = child.output()
+        assert child.proc.returncode == 2, out
+        assert all(w in out for w in words), out
+    # At run time: a set is refused with the reason, and the node keeps running.
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    sim = ros.start('simulator', 'simulator', params={'wall.enabled': True})
+    probe = ros.probe()
+    client = probe.node.create_client(SetParameters, '/simulator/set_parameters')
+    assert client.wait_for_service(timeout_sec=20)
+
+    def set_param(name, value):
+        req = SetParameters.Request(parameters=[Parameter(name=name, value=ParameterValue(
+            type=ParameterType.PARAMETER_DOUBLE, double_value=value))])
+        fut = client.call_async(req)
+        end = time.monotonic() + 10
+        while not fut.done() and time.monotonic() < end:
+            time.sleep(0.01)
+        return fut.result().results[0]
+    r = set_param('wall.stiffness', -5.0)
+    assert not r.successful and 'wall.stiffness must be finite and >= 0' in r.reason
+    r = set_param('rate', 10.0)
+    assert not r.successful          # read-only
+    r = set_param('wall.stiffness', 1500.0)
+    assert r.successful
+    assert sim.alive(), sim.output()
