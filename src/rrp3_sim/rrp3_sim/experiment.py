@@ -21,6 +21,7 @@ import time
 from datetime import datetime
 from pathlib import Path
 
+from .background import BackgroundNode
 from .processes import ProcessGroup, executable, isolated_env
 from .scenario import Scenario, ScenarioError, load_scenario, params_file
 
@@ -35,44 +36,22 @@ def _say(msg: str) -> None:
     print(f'[experiment] {msg}', flush=True)
 
 
-class ClockWatch:
-    """An rclpy node in the run's domain that follows /clock."""
+class ClockWatch(BackgroundNode):
+    """Follows /clock in the run's domain (and sees its graph)."""
 
     def __init__(self, domain_id: int) -> None:
-        import threading
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from rosgraph_msgs.msg import Clock
 
         from rrp3_description import interfaces as itf
 
-        self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx, domain_id=domain_id,
-                   signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-        self.node = rclpy.create_node('experiment', context=self.ctx)
+        super().__init__('experiment', domain_id)
         self.t = -1.0
         self.node.create_subscription(Clock, itf.CLOCK, self._on_clock,
                                       QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-        self.ex = SingleThreadedExecutor(context=self.ctx)
-        self.ex.add_node(self.node)
-        self._stop = False
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
 
     def _on_clock(self, msg) -> None:
         self.t = msg.clock.sec + msg.clock.nanosec * 1e-9
-
-    def _spin(self) -> None:
-        while not self._stop and self.ctx.ok():
-            self.ex.spin_once(timeout_sec=0.05)
-
-    def close(self) -> None:
-        self._stop = True
-        self._thread.join(timeout=5)
-        self.ex.shutdown(timeout_sec=1)
-        self.node.destroy_node()
-        self.ctx.try_shutdown()
 
 
 def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool = True,

@@ -17,27 +17,49 @@ def _plt():
     return plt
 
 
-def _grid(plt, title: str, n: int = 3):
-    fig, axs = plt.subplots(n, 1, sharex=True, figsize=(8, 2.2 * n + 0.6), constrained_layout=True)
-    fig.suptitle(title)
-    return fig, axs
-
-
-def joints(path: Path, title: str, t, q, ref=None) -> Path:
-    """q(t); ref: optional (t_ref, q_ref) of the reference."""
+def _panels(path: Path, title: str, t, y, ylabels, label: str, ref=None,
+            ref_label: str = 'reference', limits=None) -> Path:
+    """Three stacked panels, one per component of y (N, 3), with optional
+    reference (t_ref, y_ref) and symmetric limits per component."""
     plt = _plt()
-    fig, axs = _grid(plt, f'{title}: joint positions')
+    fig, axs = plt.subplots(3, 1, sharex=True, figsize=(8, 7.2), constrained_layout=True)
+    fig.suptitle(title)
     for i, ax in enumerate(axs):
-        ax.plot(t, q[:, i], label='measured')
+        ax.plot(t, y[:, i], label=label)
         if ref is not None:
-            ax.plot(ref[0], ref[1][:, i], '--', label='reference')
-        ax.set_ylabel(JOINT_LABELS[i])
+            ax.plot(ref[0], ref[1][:, i], '--', label=ref_label)
+        if limits is not None:
+            for s in (-1, 1):
+                ax.axhline(s * limits[i], color='r', ls=':', lw=0.8,
+                           label='effort limit' if s > 0 else None)
+        ax.set_ylabel(ylabels[i])
         ax.grid(True, alpha=0.3)
         ax.legend(loc='best', fontsize=8)
     axs[-1].set_xlabel('time [s]')
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
+
+
+def joints(path: Path, title: str, t, q, ref=None) -> Path:
+    """q(t); ref: optional (t_ref, q_ref) of the reference."""
+    return _panels(path, f'{title}: joint positions', t, q, JOINT_LABELS, 'measured', ref)
+
+
+def efforts(path: Path, title: str, t, u, limits) -> Path:
+    return _panels(path, f'{title}: applied joint efforts', t, u, EFFORT_LABELS, 'applied',
+                   limits=limits)
+
+
+def forces(path: Path, title: str, t, f, t_d=None, f_d=None) -> Path:
+    return _panels(path, f'{title}: contact force on the end-effector (base frame)', t, f,
+                   [f'f_{a} [N]' for a in AXES], 'measured /ft_sensor/wrench',
+                   None if f_d is None else (t_d, f_d), 'desired')
+
+
+def task(path: Path, title: str, t, x, x_ref=None) -> Path:
+    return _panels(path, f'{title}: end-effector position (base frame)', t, x,
+                   [f'{a} [m]' for a in AXES], 'measured', None if x_ref is None else (t, x_ref))
 
 
 def errors(path: Path, title: str, t, e, task: bool) -> Path:
@@ -49,58 +71,9 @@ def errors(path: Path, title: str, t, e, task: bool) -> Path:
     ax.axhline(0.0, color='k', lw=0.5)
     ax.set_title(f'{title}: {"task-space" if task else "joint"} error (reference - measured)')
     ax.set_xlabel('time [s]')
-    ax.set_ylabel('error [m]' if task else 'error [rad | m]')
+    ax.set_ylabel('error [m]' if task else 'error [rad or m]')
     ax.grid(True, alpha=0.3)
     ax.legend(loc='best', fontsize=8)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
-
-
-def efforts(path: Path, title: str, t, u, limits) -> Path:
-    plt = _plt()
-    fig, axs = _grid(plt, f'{title}: applied joint efforts')
-    for i, ax in enumerate(axs):
-        ax.plot(t, u[:, i], label='applied')
-        for s in (-1, 1):
-            ax.axhline(s * limits[i], color='r', ls=':', lw=0.8,
-                       label='effort limit' if s > 0 else None)
-        ax.set_ylabel(EFFORT_LABELS[i])
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc='best', fontsize=8)
-    axs[-1].set_xlabel('time [s]')
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
-
-
-def forces(path: Path, title: str, t, f, t_d=None, f_d=None) -> Path:
-    plt = _plt()
-    fig, axs = _grid(plt, f'{title}: contact force on the end-effector (base frame)')
-    for i, ax in enumerate(axs):
-        ax.plot(t, f[:, i], label='measured /ft_sensor/wrench')
-        if f_d is not None:
-            ax.plot(t_d, f_d[:, i], '--', label='desired')
-        ax.set_ylabel(f'f_{AXES[i]} [N]')
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc='best', fontsize=8)
-    axs[-1].set_xlabel('time [s]')
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
-
-
-def task(path: Path, title: str, t, x, x_ref=None) -> Path:
-    plt = _plt()
-    fig, axs = _grid(plt, f'{title}: end-effector position (base frame)')
-    for i, ax in enumerate(axs):
-        ax.plot(t, x[:, i], label='measured')
-        if x_ref is not None:
-            ax.plot(t, x_ref[:, i], '--', label='reference')
-        ax.set_ylabel(f'{AXES[i]} [m]')
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc='best', fontsize=8)
-    axs[-1].set_xlabel('time [s]')
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path

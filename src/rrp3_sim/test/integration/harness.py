@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from rrp3_sim.background import BackgroundNode
 from rrp3_sim.processes import ProcessGroup, executable, isolated_env
 
 HARD_TIMEOUT_S = 90
@@ -73,27 +74,12 @@ def _ros_value(v) -> str:
     return str(v)
 
 
-class Probe:
+class Probe(BackgroundNode):
     """An in-process rclpy node that records what it hears, spun in a thread."""
 
     def __init__(self, domain_id: int) -> None:
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-
-        self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx, domain_id=domain_id)
-        self.node = rclpy.create_node('test_probe', context=self.ctx)
-        self.executor = SingleThreadedExecutor(context=self.ctx)
-        self.executor.add_node(self.node)
+        super().__init__('test_probe', domain_id)
         self.msgs: dict[str, list] = {}
-        self.lock = threading.Lock()
-        self._stop = False
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        while not self._stop and self.ctx.ok():
-            self.executor.spin_once(timeout_sec=0.05)
 
     def listen(self, topic: str, msg_type, depth: int = 1000) -> list:
         from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -119,13 +105,6 @@ class Probe:
                     return
             time.sleep(0.01)
         raise AssertionError(f'timed out after {timeout} s waiting for {what}')
-
-    def close(self) -> None:
-        self._stop = True
-        self._thread.join(timeout=5)
-        self.executor.shutdown(timeout_sec=1)
-        self.node.destroy_node()
-        self.ctx.try_shutdown()
 
 
 def stamp_s(msg) -> float:
