@@ -29,7 +29,7 @@ test: setup
 
 bench: 
 	@bash tools/setup.sh --bench
-	$(PY) bench/bench_model.py
+	$(PY) bench/run_all.py
 
 clean:
 	rm -rf build $(VENV)
