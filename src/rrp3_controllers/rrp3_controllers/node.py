@@ -1,11 +1,23 @@
 """The controller node: one control law between /joint_states and the effort commands.
 
 Thin wrapper: it turns messages into a Measurement, calls the law selected by
-the `controller` parameter, and publishes its effort on
+the `controller` parameter (joint-space, operational-space, compliance and
+force laws; rrp3_controllers.laws), and publishes its effort on
 /effort_controller/commands (std_msgs/Float64MultiArray, the topic and type of
 ros2_control's forward_command_controller with the effort interface) and its
 state on ~/state (rrp3_msgs/ControllerState). It answers every JointState with
 one command, tagged with that state's stamp (README, "Lockstep protocol").
+
+References: a joint-space law's target is q_desired (or ~/reference), a
+task-space law's the end-effector position x_desired (or ~/position_reference,
+geometry_msgs/PointStamped in base_link); trajectory_duration > 0 moves there
+along a quintic in the law's space. Force laws also take f_desired (or
+~/wrench_reference, geometry_msgs/WrenchStamped in base_link), the force the
+environment exerts on the end-effector, like /ft_sensor/wrench. A rejected
+reference is logged with its reason and changes nothing; an accepted
+parameter change re-applies the parameters' target and f_desired (a law's
+integrator carries over). An unreachable task-space target is accepted with a
+warning that names it and the reason.
 """
 from __future__ import annotations
 
@@ -22,7 +34,7 @@ from rrp3_description import load_robot
 from rrp3_description.resources import load_parameter_defaults, share_file
 
 from . import validation as v
-from .laws import JOINT, LAWS, ControlLaw, Measurement
+from .laws import JOINT, LAWS, TASK, ControlLaw, Measurement
 from .ros_params import (ParamSpec, ValidatedParameters, final_log, help_text,
                          print_help_if_asked, run_node)
 from .trajectory import Constant, point_to_point
@@ -31,20 +43,42 @@ from .validation import ParameterValueError
 #: Parameters every law shares.
 COMMON_SPECS = (
     ParamSpec('controller', 'The control law: ' + ', '.join(LAWS) + '.', read_only=True),
-    ParamSpec('q_desired', 'Joint-space target [rad, m, rad] (joint-space laws).'),
     ParamSpec('trajectory_duration', 'Seconds of a quintic move from the first measured state '
-              '(or the state at a change of target) to the target; 0 = a step.'),
+              '(or the state at a change of target) to the target, in the law\'s space; '
+              '0 = a step.'),
 )
+#: The parameter that holds the target, by the space of the law's reference.
+TARGET = {JOINT: 'q_desired', TASK: 'x_desired'}
 #: Parameters some laws read; a law declares only those in its `parameters`.
 LAW_SPECS = {
+    'q_desired': ParamSpec('q_desired', 'Joint-space target [rad, m, rad] (joint-space laws).'),
+    'x_desired': ParamSpec('x_desired', 'End-effector position target [m, base_link] '
+                           '(task-space laws). An unreachable one is accepted with a warning '
+                           'naming the reason; the arm then stops at the workspace boundary.'),
     'kp': ParamSpec('kp', 'Proportional gains, per joint or per axis, >= 0.'),
     'kd': ParamSpec('kd', 'Derivative gains, per joint or per axis, >= 0.'),
+    'kf': ParamSpec('kf', 'Force gains K_F per base-frame axis [m/N], >= 0.'),
+    'ki': ParamSpec('ki', 'Integral force gains K_I per axis [m/(N s)], >= 0; > 0 makes '
+                    'C_F a PI (zero steady force error), 0 a P.'),
+    'md': ParamSpec('md', 'Desired mass M_d per base-frame axis [kg], > 0.'),
+    'f_desired': ParamSpec('f_desired', 'Desired contact force [N, base_link], as '
+                           f'{itf.WRENCH} reads it: the environment\'s force on the '
+                           'end-effector (pushing into a wall of outward normal n with '
+                           '10 N: 10 n).'),
+    'compliance_mode': ParamSpec('compliance_mode', 'passive (error and gains in the base '
+                                 'frame) or active (in the desired frame orientation_desired).'),
+    'orientation_desired': ParamSpec('orientation_desired', 'R_d of active compliance: 9 '
+                                     'numbers, row-major, a rotation matrix.'),
 }
 
 TOPICS = f"""topics:
   subscribes {itf.JOINT_STATES} (sensor_msgs/JointState), {itf.WRENCH} (force laws)
-             ~/reference (trajectory_msgs/JointTrajectoryPoint: a joint set-point,
-                optional velocities and accelerations)
+             {itf.JOINT_REFERENCE} (trajectory_msgs/JointTrajectoryPoint: a joint set-point,
+                optional velocities and accelerations; joint-space laws)
+             {itf.POSITION_REFERENCE} (geometry_msgs/PointStamped, frame {itf.BASE_FRAME}:
+                an end-effector set-point [m]; task-space laws)
+             {itf.FORCE_REFERENCE} (geometry_msgs/WrenchStamped, frame {itf.BASE_FRAME}:
+                f_desired [N] from its force; the torque is ignored; force laws)
   publishes  {itf.EFFORT_COMMANDS} (std_msgs/Float64MultiArray)
              ~/state (rrp3_msgs/ControllerState)
 """
@@ -71,7 +105,7 @@ class ControllerNode:
         from rclpy.node import Node
         from rclpy.parameter import Parameter
         from rclpy.qos import QoSProfile, ReliabilityPolicy
-        from geometry_msgs.msg import WrenchStamped
+        from geometry_msgs.msg import PointStamped, WrenchStamped
         from rrp3_msgs.msg import ControllerState
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray, MultiArrayDimension
@@ -92,15 +126,18 @@ class ControllerNode:
         if self.law_cls is None:
             raise ParameterValueError(
                 f'controller: unknown law {name!r}; valid: {", ".join(LAWS)}')
+        self.target_name = TARGET[self.law_cls.space]
         specs = COMMON_SPECS + tuple(LAW_SPECS[p] for p in self.law_cls.parameters)
         self.law: Optional[ControlLaw] = None
         self.params = ValidatedParameters(self.node, node_defaults(name), specs,
                                           self._build, self._apply)
         self.law = self.params.settings['law']
+        self._warn_target(self.params.settings)
 
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub_cmd = self.node.create_publisher(Float64MultiArray, itf.EFFORT_COMMANDS, qos)
-        self.pub_state = self.node.create_publisher(ControllerState, itf.CONTROLLER_STATE, qos)
+        out_qos = QoSProfile(depth=itf.PUBLISHER_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub_cmd = self.node.create_publisher(Float64MultiArray, itf.EFFORT_COMMANDS, out_qos)
+        self.pub_state = self.node.create_publisher(ControllerState, itf.CONTROLLER_STATE, out_qos)
         # The wrench subscription is created first: when a wrench and the
         # JointState of the same step are both waiting, the wrench is taken first.
         self.wrenches: OrderedDict[int, np.ndarray] = OrderedDict()
@@ -111,6 +148,10 @@ class ControllerNode:
         self.node.create_subscription(JointState, itf.JOINT_STATES, self._on_joint_state, qos)
         self.node.create_subscription(JointTrajectoryPoint, itf.JOINT_REFERENCE,
                                       self._on_joint_reference, qos)
+        self.node.create_subscription(PointStamped, itf.POSITION_REFERENCE,
+                                      self._on_position_reference, qos)
+        self.node.create_subscription(WrenchStamped, itf.FORCE_REFERENCE,
+                                      self._on_wrench_reference, qos)
         self._Float64MultiArray, self._Dim = Float64MultiArray, MultiArrayDimension
         self._ControllerState = ControllerState
         self.index: Optional[list[int]] = None     # joint order of incoming JointStates
@@ -127,9 +168,11 @@ class ControllerNode:
     def _build(self, p: dict) -> dict:
         kwargs = {k: p[k] for k in self.law_cls.parameters}
         law = self.law_cls(self.robot, **kwargs)
+        target = v.vector(self.target_name, p[self.target_name], self.n)
         return {
             'law': law,
-            'q_desired': v.vector('q_desired', p['q_desired'], self.n),
+            'target': target,
+            'warning': law.check_target(target),
             'trajectory_duration': v.scalar('trajectory_duration', p['trajectory_duration'],
                                             minimum=0.0),
         }
@@ -139,7 +182,13 @@ class ControllerNode:
         self.law = settings['law']
         if old is not None:
             self.law.set_reference(old.reference)
+            self.law.take_state(old)       # integrators carry over a gain change
         self.restart_trajectory = True     # a new target: move there from where we are
+        self._warn_target(settings)
+
+    def _warn_target(self, settings: dict) -> None:
+        if settings['warning']:
+            self.log.warning(settings['warning'])
 
     # -- helpers ---------------------------------------------------------
     def _throttled(self, key: str, text: str, level: str = 'warning', period: float = 2.0) -> None:
@@ -177,10 +226,46 @@ class ControllerNode:
         self.law.set_reference(lambda t, q=q, qd=qd, qdd=qdd: (q, qd, qdd))
         self.restart_trajectory = False
 
+    def _task_vector(self, what: str, msg, vec) -> Optional[np.ndarray]:
+        """The 3 numbers of a stamped task-space reference, or None (rejected)."""
+        frame = msg.header.frame_id
+        if frame not in ('', itf.BASE_FRAME):
+            self._reject(what, f'frame_id {frame!r}: only {itf.BASE_FRAME!r} (or empty) is '
+                         'accepted (no TF lookup)')
+            return None
+        try:
+            return v.vector(what, (vec.x, vec.y, vec.z), 3)
+        except ParameterValueError as e:
+            self._reject(what, str(e))
+            return None
+
+    def _on_position_reference(self, msg) -> None:
+        x = self._task_vector('position reference', msg, msg.point)
+        if x is None:
+            return
+        if self.law.space != TASK:
+            self._reject('position reference', f'{self.law.name} takes a joint-space reference '
+                         f'on {itf.JOINT_REFERENCE}')
+            return
+        warning = self.law.check_target(x)
+        if warning:
+            self._throttled('unreachable', warning)
+        self.law.set_reference(Constant(x))
+        self.restart_trajectory = False
+
+    def _on_wrench_reference(self, msg) -> None:
+        f = self._task_vector('wrench reference', msg, msg.wrench.force)
+        if f is None:
+            return
+        if not self.law_cls.needs_force:
+            self._reject('wrench reference', f'{self.law.name} is no force law')
+            return
+        self.law.set_force_desired(f)
+
     def _start_trajectory(self, t: float, q: np.ndarray) -> None:
         s = self.params.settings
-        if self.law.space == JOINT:
-            self.law.set_reference(point_to_point(q, s['q_desired'], t, s['trajectory_duration']))
+        start = self.law.coordinates(q)
+        self.law.set_reference(point_to_point(start, s['target'], t, s['trajectory_duration']))
         self.restart_trajectory = False
 
     # -- measurements ----------------------------------------------------
@@ -194,25 +279,34 @@ class ControllerNode:
         self.wrenches[stamp] = force
         while len(self.wrenches) > 64:
             self.wrenches.popitem(last=False)
-        if self.pending is not None and self.pending[0] == stamp:
-            _, msg_js = self.pending
+        if self.pending is not None:
+            pending_stamp, msg_js = self.pending
+            if pending_stamp == stamp:
+                self.synced = True          # the simulator stamps both alike
+            elif self.synced:
+                return                      # not this state's wrench: wait for that one
             self.pending = None
             self._control(msg_js, force)
 
     def _force_for(self, stamp: int, msg) -> Optional[np.ndarray]:
-        """The wrench of this step (simulation: equal stamps) or the latest (a real robot)."""
+        """The wrench of this step, or None when it must be waited for.
+
+        In simulation the wrench and the JointState of a step carry the same
+        stamp: the state waits for its own wrench (pending), which makes a
+        lockstep run deterministic whatever order the two arrive in. A real
+        sensor's stamps never equal the joint states': the latest wrench is used.
+        """
         f = self.wrenches.get(stamp)
         if f is not None:
             self.synced = True
             return f
-        if self.synced:
-            self.pending = (stamp, msg)     # its wrench is on the way
+        if self.synced or not self.wrenches:
+            if not self.wrenches:
+                self._throttled('no-wrench', f'{self.law.name} waits for a force measurement on '
+                                f'{itf.WRENCH}; no command is sent until one arrives', 'info')
+            self.pending = (stamp, msg)     # answered when its (or a first) wrench arrives
             return None
-        if self.wrenches:
-            return next(reversed(self.wrenches.values()))
-        self._throttled('no-wrench', f'{self.law.name} waits for a force measurement on '
-                        f'{itf.WRENCH}; no command is sent until one arrives', 'info')
-        return None
+        return next(reversed(self.wrenches.values()))
 
     def _on_joint_state(self, msg) -> None:
         force = None
@@ -281,13 +375,13 @@ class ControllerNode:
 def _help() -> str:
     lines = [help_text('controller', __doc__.split('\n\n')[0].strip(),
                        node_defaults('joint_pd_gravity'), COMMON_SPECS, TOPICS)]
-    lines.append('laws and their parameters (defaults from law_defaults.yaml):')
-    defaults = law_defaults()
+    lines.append('laws and their parameters (defaults from controller.yaml and law_defaults.yaml):')
     for name, law in LAWS.items():
         doc = (law.__doc__ or '').strip().split('\n')[0]
-        lines.append(f'  {name}: {doc}')
+        defaults = node_defaults(name)
+        lines.append(f'  {name} [{law.space} space{", force" if law.needs_force else ""}]: {doc}')
         for p in law.parameters:
-            lines.append(f'      {p} = {defaults.get(name, {}).get(p)!r}  ({LAW_SPECS[p].description})')
+            lines.append(f'      {p} = {defaults.get(p)!r}  ({LAW_SPECS[p].description})')
     return '\n'.join(lines) + '\n'
 
 

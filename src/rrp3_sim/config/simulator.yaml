@@ -13,7 +13,7 @@
     end_time: 0.0                 # s of sim time: stop stepping and exit there; 0 = run until stopped
     command_timeout: 0.1          # s of sim time without a valid command -> safe effort
     lockstep_timeout: 1.0         # s of wall time waiting for an answer -> safe effort
-    min_subscribers: 1            # lockstep: /joint_states subscribers to wait for before the first state
+    min_subscribers: 1            # lockstep: /joint_states subscribers (and a command publisher) to wait for
     real_time_factor: 0.0         # lockstep pace: 0 = as fast as possible, 1 = real time
     safe_effort: gravity_hold     # gravity_hold (g(q) - safe_damping*qd) | zero
     safe_damping: [2.0, 20.0, 0.5]  # N m s/rad, N s/m, N m s/rad

@@ -6,14 +6,26 @@ its default gains in config/law_defaults.yaml.
 from __future__ import annotations
 
 from .base import JOINT, TASK, ControlLaw, LawOutput, Measurement
+from .compliance import Compliance
+from .force import ForceInnerPosition, ForceInnerVelocity, ForceLaw, ParallelForcePosition
 from .joint import JointInverseDynamics, JointPDGravity
+from .operational import OperationalInverseDynamics, OperationalPDGravity
+from .task import TaskSpaceLaw
 
 LAWS: dict[str, type[ControlLaw]] = {
     law.name: law for law in (
         JointPDGravity,
         JointInverseDynamics,
+        OperationalPDGravity,
+        OperationalInverseDynamics,
+        Compliance,
+        ForceInnerPosition,
+        ForceInnerVelocity,
+        ParallelForcePosition,
     )
 }
 
 __all__ = ['LAWS', 'ControlLaw', 'LawOutput', 'Measurement', 'JOINT', 'TASK',
-           'JointPDGravity', 'JointInverseDynamics']
+           'JointPDGravity', 'JointInverseDynamics', 'OperationalPDGravity',
+           'OperationalInverseDynamics', 'Compliance', 'ForceLaw', 'ForceInnerPosition',
+           'ForceInnerVelocity', 'ParallelForcePosition', 'TaskSpaceLaw']

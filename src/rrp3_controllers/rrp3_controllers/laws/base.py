@@ -63,6 +63,19 @@ class ControlLaw(abc.ABC):
     def reset(self) -> None:
         """Forget internal state (integrators); stateless laws do nothing."""
 
+    def take_state(self, old: 'ControlLaw') -> None:
+        """Carry over internal state (integrators) from the law this one replaces
+        after a parameter change; stateless laws do nothing."""
+
+    def coordinates(self, q: np.ndarray) -> np.ndarray:
+        """The regulated quantity at the joint position q, in the law's space
+        (joint laws: q itself; task laws: the end-effector position)."""
+        return q
+
+    def check_target(self, target) -> Optional[str]:
+        """A warning text if the target cannot be reached, else None."""
+        return None
+
     @abc.abstractmethod
     def compute(self, m: Measurement) -> LawOutput:
         """The effort for the measurement m."""

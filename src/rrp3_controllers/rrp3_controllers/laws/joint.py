@@ -4,7 +4,15 @@ from __future__ import annotations
 import numpy as np
 
 from .. import validation as v
+from ..trajectory import Constant
 from .base import JOINT, ControlLaw, LawOutput, Measurement
+
+
+def _initial_reference(q_desired, reference):
+    """The reference a joint law starts with: the given one, else Constant(q_desired)."""
+    if reference is None and q_desired is not None:
+        return Constant(v.vector('q_desired', q_desired, 3))
+    return reference
 
 
 class JointPDGravity(ControlLaw):
@@ -19,10 +27,10 @@ class JointPDGravity(ControlLaw):
 
     name = 'joint_pd_gravity'
     space = JOINT
-    parameters = ('kp', 'kd')
+    parameters = ('kp', 'kd', 'q_desired')
 
-    def __init__(self, robot, kp, kd, reference=None) -> None:
-        super().__init__(robot, reference)
+    def __init__(self, robot, kp, kd, q_desired=None, reference=None) -> None:
+        super().__init__(robot, _initial_reference(q_desired, reference))
         self.kp = v.gains('kp', kp)
         self.kd = v.gains('kd', kd)
 
@@ -46,10 +54,10 @@ class JointInverseDynamics(ControlLaw):
 
     name = 'joint_inverse_dynamics'
     space = JOINT
-    parameters = ('kp', 'kd')
+    parameters = ('kp', 'kd', 'q_desired')
 
-    def __init__(self, robot, kp, kd, reference=None) -> None:
-        super().__init__(robot, reference)
+    def __init__(self, robot, kp, kd, q_desired=None, reference=None) -> None:
+        super().__init__(robot, _initial_reference(q_desired, reference))
         self.kp = v.gains('kp', kp)
         self.kd = v.gains('kd', kd)
 

@@ -54,8 +54,9 @@ SPECS = (
               'the safe effort is applied (realtime mode).'),
     ParamSpec('lockstep_timeout', 'Wall seconds the lockstep simulator waits for an answer '
               'before it applies the safe effort and steps on.'),
-    ParamSpec('min_subscribers', 'Lockstep: wait until /joint_states has this many subscribers '
-              'before publishing the first state (2 = a controller and a recorder).',
+    ParamSpec('min_subscribers', 'Lockstep: before the first state, wait until /joint_states has '
+              'this many subscribers (2 = a controller and a recorder) and '
+              '/effort_controller/commands a publisher.',
               read_only=True),
     ParamSpec('real_time_factor', 'Lockstep pace: 0 = as fast as possible, 1 = real time.'),
     ParamSpec('safe_effort', 'Effort without a valid command: gravity_hold '
@@ -274,8 +275,10 @@ class SimulatorNode:
         js.position = array.array('d', p.q.tolist())
         js.velocity = array.array('d', p.qd.tolist())
         js.effort = array.array('d', p.effort.tolist())
-        # Publish the wrench, pose and clock first: a lockstep controller
-        # answers the JointState, and must find the wrench of that step there.
+        # The JointState first: a lockstep controller starts on it while the
+        # simulator publishes the rest (a force law pairs it with the wrench
+        # of the same stamp, which follows at once).
+        self.pub_js.publish(js)
         f = self.sensor.measure(p.contact_force)
         w = self.msg_wrench
         w.header.stamp = js.header.stamp
@@ -292,7 +295,6 @@ class SimulatorNode:
         self.pub_pose.publish(ps)
         self.msg_clock.clock = js.header.stamp
         self.pub_clock.publish(self.msg_clock)
-        self.pub_js.publish(js)
 
     # -- stepping --------------------------------------------------------
     def _step(self, u: np.ndarray) -> None:
@@ -389,7 +391,8 @@ class SimulatorNode:
         log.info(f'lockstep: waiting for a controller to answer {itf.JOINT_STATES} '
                  f'on {itf.EFFORT_COMMANDS}')
         need = self.params.settings.min_subscribers
-        while rclpy.ok() and self.pub_js.get_subscription_count() < need:
+        while rclpy.ok() and (self.pub_js.get_subscription_count() < need or
+                              self.node.count_publishers(itf.EFFORT_COMMANDS) < 1):
             executor.spin_once(timeout_sec=0.01)
         self.publish()
         waited = 0.0

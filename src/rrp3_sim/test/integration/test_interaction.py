@@ -69,6 +69,22 @@ def force(states, field='force_measured'):
                      for s in states])
 
 
+def set_parameter(probe, name, value):
+    """Set a double-array parameter of /controller; the SetParametersResult."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    client = probe.node.create_client(SetParameters, '/controller/set_parameters')
+    assert client.wait_for_service(timeout_sec=20)
+    req = SetParameters.Request(parameters=[Parameter(name=name, value=ParameterValue(
+        type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=list(value)))])
+    fut = client.call_async(req)
+    end = time.monotonic() + 10
+    while not fut.done() and time.monotonic() < end:
+        time.sleep(0.01)
+    assert fut.done(), 'no answer from /controller/set_parameters'
+    return fut.result().results[0]
+
+
 # ---------------------------------------------------------------- motion laws
 def test_operational_pd_gravity_reaches_a_reachable_target(ros):
     target = np.array([0.45, -0.30, 0.20])
@@ -91,6 +107,18 @@ def test_operational_pd_gravity_reaches_a_reachable_target(ros):
     np.testing.assert_allclose(s.measurement, [p.x, p.y, p.z], atol=1e-12)
     np.testing.assert_allclose(np.array(s.measurement) + s.error, target, atol=1e-12)
     assert 'outside the workspace' not in ctl.output()
+    # At run time: a bad gain is refused with the reason, a new target is taken.
+    r = set_parameter(probe, 'kp', [1000.0, -1.0, 1000.0])
+    assert not r.successful and 'kp must be >= 0' in r.reason
+    second = np.array([0.40, -0.42, 0.12])
+    ROBOT.ik(second)
+    r = set_parameter(probe, 'x_desired', second.tolist())
+    assert r.successful, r.reason
+    t_set = stamp_s(states[-1])
+    wait_sim_time(probe, states, t_set + 2.0, 30)
+    late = window(probe, states, t_set + 1.5)
+    np.testing.assert_allclose(arr(late, 'reference'), np.tile(second, (len(late), 1)))
+    assert np.max(np.abs(arr(late, 'error'))) < 1e-3
 
 
 def test_operational_inverse_dynamics_tracks_a_task_space_quintic(ros):
@@ -101,10 +129,13 @@ def test_operational_inverse_dynamics_tracks_a_task_space_quintic(ros):
                                          'trajectory_duration': 1.5}, 2.0)
     run = window(probe, states, 0.0)
     ref, err = arr(run, 'reference'), arr(run, 'error')
+    # The reference is the rest-to-rest quintic from where the arm was at t = 0
+    # to the goal: x_d(t) = x_0 + (10 tau^3 - 15 tau^4 + 6 tau^5)(x_goal - x_0), tau = t / T.
     start = ROBOT.ee_position(Q0)
-    np.testing.assert_allclose(ref[0], start, atol=1e-12)       # from where the arm was ...
-    np.testing.assert_allclose(ref[-1], goal, atol=1e-12)       # ... to the goal
-    np.testing.assert_allclose(np.ptp(ref, axis=0), np.abs(goal - start), atol=1e-9)
+    tau = np.clip(np.array([stamp_s(s) for s in run]) / 1.5, 0.0, 1.0)
+    shape = tau**3 * (10 - 15 * tau + 6 * tau**2)
+    np.testing.assert_allclose(ref, start + shape[:, None] * (goal - start), atol=1e-12)
+    assert tau[0] < 0.1 and tau[-1] == 1.0                       # the whole move was seen
     assert np.max(np.abs(err)) < 1e-3, np.max(np.abs(err), axis=0)   # tracked throughout
 
 
@@ -286,15 +317,20 @@ def test_bad_references_are_rejected_and_the_node_keeps_running(ros):
     good = PointStamped()
     good.header.frame_id = 'base_link'
     good.point.x, good.point.y, good.point.z = 0.41, -0.45, 0.16
-    pos.publish(good)
-    probe.wait_for(lambda: list(states[-1].reference) == [0.41, -0.45, 0.16], 20,
-                   'the valid position reference applied')
+    applied = False
+    end = time.monotonic() + 20
+    while not applied and time.monotonic() < end:
+        pos.publish(good)
+        time.sleep(0.2)
+        with probe.lock:
+            applied = list(states[-1].reference) == [0.41, -0.45, 0.16]
+    assert applied, ('the valid position reference was not applied', ros.logs())
     out = ctl.output()
     assert 'rejected position reference' in out and 'finite' in out, out
     assert 'rejected wrench reference' in out and "frame_id 'world'" in out, out
     assert 'rejected reference' in out and 'must have 3 values' in out, out
-    ctl.stop()
-    assert 'rejected 4 messages' in ctl.output()
+    ctl.stop(grace=10.0)
+    assert 'rejected 4 messages' in ctl.output(), ctl.output()
 
 
 @pytest.mark.parametrize('law, param, value, reason', [

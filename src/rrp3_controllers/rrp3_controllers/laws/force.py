@@ -1,0 +1,225 @@
+"""Force control: the report's section 5.6 (Siciliano et al. sec. 9.4).
+
+All three schemes share the inner motion loop of Siciliano eqs. 9.50-9.51:
+
+    u = B(q) y + n(q, q') + J^T(q) f_e,
+    y = J^-1(q) M_d^-1 (a - M_d J'(q, q') q')
+
+which, with an exact model, turns the arm into M_d x_e'' = a whatever the
+contact force (the J^T f_e term cancels it); they differ in the "force" a:
+
+    inner position loop (9.4.1)   a = -K_D x_e' + K_P (x_F - x_e)
+    inner velocity loop (9.4.2)   a = -K_D x_e' + K_P K_F (f_d - f_e)
+    parallel (9.4.3)              a = -K_D x_e' + K_P (x~ + x_F)
+
+Sign convention (see task.py): the measured force f (Measurement.force, the
+/ft_sensor/wrench) and f_desired are the force of the environment ON the
+end-effector; the textbook's f_e and f_d are the force of the end-effector on
+the environment, so f_e = -f, f_d = -f_desired, and
+f_d - f_e = f - f_desired. At a steady state with zero force error the
+measured force equals f_desired: pushing into a wall whose outward normal is
+n with 10 N means f_desired = 10 n.
+
+Units: M_d [kg], K_D [N s/m], K_P [N/m], K_F [m/N], K_I [m/(N s)]; all
+diagonal, per base-frame axis. J is the 3x3 position Jacobian, inverted with
+the damped inverse of task.robust_solve near singularities.
+"""
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import numpy as np
+
+from .. import validation as v
+from .base import LawOutput, Measurement
+from .task import TaskSpaceLaw, clip_effort, diagonal_gains, robust_solve, task_kinematics
+
+#: Anti-windup: each axis of the integral term K_I int (f_d - f_e) dt, a
+#: displacement of x_F, is clamped to +- this [m] (the prismatic stroke is 0.3 m).
+INTEGRAL_LIMIT = 0.1
+#: Longest time step the integrator takes [s] (a pause is not integrated).
+MAX_DT = 0.05
+
+
+class ForceLaw(TaskSpaceLaw):
+    """What the force laws share: f_desired, the force measurement, the inner loop."""
+
+    needs_force = True
+
+    def __init__(self, robot, kp, kd, kf, md, f_desired, x_desired=None,
+                 reference=None) -> None:
+        super().__init__(robot, reference, x_desired)
+        self.kp = diagonal_gains('kp', kp)
+        self.kd = diagonal_gains('kd', kd)
+        self.kf = diagonal_gains('kf', kf)
+        self.md = v.vector('md', md, 3, positive=True)
+        self.f_desired = v.vector('f_desired', f_desired, 3)
+
+    def set_force_desired(self, f) -> None:
+        """f_desired [N, base frame, the sensor's convention]; validated."""
+        self.f_desired = v.vector('force reference', f, 3)
+
+    def _force(self, m: Measurement) -> np.ndarray:
+        if m.force is None:
+            raise ValueError(f'{self.name} needs a force measurement (Measurement.force)')
+        return np.asarray(m.force, dtype=float)
+
+    def _inner(self, m: Measurement, J: np.ndarray, bias: np.ndarray, a: np.ndarray,
+               f: np.ndarray) -> np.ndarray:
+        """u = B y + n + J^T f_e with y = J^-1 (M_d^-1 a - J' q') (eqs. 9.50-9.51)."""
+        y = robust_solve(J, a / self.md - bias)
+        # B y + n - J_P^T f = B y + n + J^T f_e: the same as
+        # robot.inverse_dynamics(q, q', y, f_ext=f), without a second pass over the chain.
+        u = self.robot.inverse_dynamics(m.q, m.qd, y) - J.T @ f
+        return clip_effort(self.robot, u)
+
+
+class _Integrator:
+    """x_I = K_I int (f_d - f_e) dt per axis, clamped to +- INTEGRAL_LIMIT [m]."""
+
+    def __init__(self) -> None:
+        self.value = np.zeros(3)
+        self.t: Optional[float] = None
+
+    def update(self, t: float, ki: np.ndarray, df: np.ndarray) -> np.ndarray:
+        if self.t is not None and t > self.t:
+            dt = min(t - self.t, MAX_DT)
+            self.value = np.clip(self.value + ki * df * dt, -INTEGRAL_LIMIT, INTEGRAL_LIMIT)
+        self.t = t
+        return self.value
+
+
+class ForceInnerPosition(ForceLaw):
+    """Force control with an inner position loop (report 5.6.1, Siciliano sec. 9.4.1).
+
+    u = B y + n + J^T f_e,
+    y = J^-1 M_d^-1 (-K_D x_e' + K_P (x_F - x_e) - M_d J' q')     (eqs. 9.50-9.52)
+    x_F = x_d + C_F(s) (f_d - f_e),  C_F = K_F + K_I / s           (report eq. 34)
+
+    so that M_d x_e'' + K_D x_e' + K_P x_e = K_P x_F. The textbook's x_F is
+    C_F (f_d - f_e) alone; here it is offset by x_desired so that in a
+    direction with no contact (f_e = 0, f_d = 0) the arm holds x_desired
+    instead of the base origin. With a wall of stiffness K, rest position x_r
+    and normal n (f = K n n^T (x_r - x_e) the measured force):
+      * P (ki = 0): at rest x_e = x_F, so
+            (I + K_F K n n^T) x_e = x_d + K_F (K n n^T x_r - f_desired)
+        and along n the force error f_desired - f is
+            (f_desired.n - K (x_r - x_d).n) / (1 + k_F K)      (non-zero, eq. 9.53);
+      * PI (ki > 0, the default): the integrator stops only at f = f_desired:
+        zero steady force error; x_e = x_r - f_desired.n / K along n.
+    Anti-windup: each axis of K_I int(...) is clamped to +- INTEGRAL_LIMIT m.
+    Stable in contact when K_I < (K_D + K_P k_F D)(1 + k_F K) / (M_d K)
+    (Routh, D the wall damping); the defaults keep a margin > 4 up to 5000 N/m.
+    """
+
+    name = 'force_inner_position'
+    parameters = ('kp', 'kd', 'kf', 'ki', 'md', 'f_desired', 'x_desired')
+
+    def __init__(self, robot, kp, kd, kf, ki, md, f_desired, x_desired=None,
+                 reference=None) -> None:
+        super().__init__(robot, kp, kd, kf, md, f_desired, x_desired, reference)
+        self.ki = diagonal_gains('ki', ki)
+        self.integrator = _Integrator()
+
+    def reset(self) -> None:
+        self.integrator = _Integrator()
+
+    def take_state(self, old) -> None:
+        if type(old) is type(self):
+            self.integrator = old.integrator
+
+    def _x_force(self, m: Measurement, f: np.ndarray) -> np.ndarray:
+        """C_F(s) (f_d - f_e) [m]."""
+        df = f - self.f_desired                      # = f_d - f_e (textbook)
+        return self.kf * df + self.integrator.update(m.t, self.ki, df)
+
+    def compute(self, m: Measurement) -> LawOutput:
+        f = self._force(m)
+        x_d = self.reference(m.t)[0]
+        x, J, bias = task_kinematics(self.robot, m.q, m.qd)
+        x_F = x_d + self._x_force(m, f)
+        a = self.kp * (x_F - x) - self.kd * (J @ m.qd)
+        u = self._inner(m, J, bias, a, f)
+        return LawOutput(u, x_d, x, x_d - x, self.f_desired.copy(), f)
+
+
+class ParallelForcePosition(ForceInnerPosition):
+    """Parallel force/position control (report 5.6.3, Siciliano sec. 9.4.3).
+
+    u = B y + n + J^T f_e                                   (eq. 9.50)
+    y = J^-1 M_d^-1 (-K_D x_e' + K_P (x~ + x_F) - M_d J' q'),  x~ = x_d - x_e
+    x_F = C_F(s) (f_d - f_e),  C_F = K_F + K_I / s  (PI)     (sec. 9.4.3)
+
+    The position loop and the force loop act in parallel on every axis; the
+    integral action makes force regulation dominate: at rest f = f_desired
+    along the direction where the environment reacts, and x~ + x_F = 0 in the
+    others, where f_d = f_e = 0 gives x_F = 0 and so x_e = x_d. Against a
+    frictionless wall with normal n: n.f = n.f_desired and
+    (I - n n^T) x_e = (I - n n^T) x_d (x_d's projection on the wall's plane).
+    With ki = 0 the force error is the P value of force_inner_position.
+    Anti-windup and stability bound as for force_inner_position.
+    """
+
+    name = 'parallel_force_position'
+
+    def compute(self, m: Measurement) -> LawOutput:
+        f = self._force(m)
+        x_d = self.reference(m.t)[0]
+        x, J, bias = task_kinematics(self.robot, m.q, m.qd)
+        e = x_d - x
+        a = self.kp * (e + self._x_force(m, f)) - self.kd * (J @ m.qd)
+        u = self._inner(m, J, bias, a, f)
+        return LawOutput(u, x_d, x, e, self.f_desired.copy(), f)
+
+
+class ForceInnerVelocity(ForceLaw):
+    """Force control with an inner velocity loop (report 5.6.2, Siciliano sec. 9.4.2).
+
+    u = B y + n + J^T f_e,
+    y = J^-1 M_d^-1 (-K_D x_e' + S K_P K_F (f_d - f_e) + (I - S) K_P (x_d - x_e)
+                     - M_d J' q')                                   (eq. 9.56)
+
+    Along the force direction s = f_desired / |f_desired| (S = s s^T) this is
+    the textbook's scheme, M_d x_e'' + K_D x_e' = K_P K_F (f_d - f_e)
+    (eq. 9.57): the velocity loop integrates the force error, so a
+    proportional C_F = K_F gives zero steady force error, f = f_desired.
+    The directions orthogonal to f_desired are free directions: there the
+    textbook scheme has no position term at all and would keep any drift, so
+    the law holds x_desired with the inner position loop, M_d x_e'' + K_D x_e'
+    + K_P (x_e - x_d) = 0 (S = 0 when f_desired = 0: it then holds x_desired
+    in every direction). In contact with a wall of normal n parallel to
+    f_desired: f = f_desired and (I - n n^T) x_e = (I - n n^T) x_d.
+    Along n, with wall stiffness K and damping D, the loop is
+    M_d s'' + (K_D + K_P k_F D) s' + K_P k_F K s = const: stable for all
+    positive gains (second order).
+    """
+
+    name = 'force_inner_velocity'
+    parameters = ('kp', 'kd', 'kf', 'md', 'f_desired', 'x_desired')
+
+    def __init__(self, robot, kp, kd, kf, md, f_desired, x_desired=None,
+                 reference=None) -> None:
+        super().__init__(robot, kp, kd, kf, md, f_desired, x_desired, reference)
+        self._direction()
+
+    def set_force_desired(self, f) -> None:
+        super().set_force_desired(f)
+        self._direction()
+
+    def _direction(self) -> None:
+        norm = math.sqrt(float(self.f_desired @ self.f_desired))
+        self.s = self.f_desired / norm if norm > 1e-12 else np.zeros(3)
+
+    def compute(self, m: Measurement) -> LawOutput:
+        f = self._force(m)
+        x_d = self.reference(m.t)[0]
+        x, J, bias = task_kinematics(self.robot, m.q, m.qd)
+        e = x_d - x
+        s = self.s
+        force_term = self.kp * self.kf * (f - self.f_desired)     # K_P K_F (f_d - f_e)
+        position_term = self.kp * e
+        a = (s * (s @ force_term) + position_term - s * (s @ position_term)
+             - self.kd * (J @ m.qd))
+        u = self._inner(m, J, bias, a, f)
+        return LawOutput(u, x_d, x, e, self.f_desired.copy(), f)

@@ -1,0 +1,162 @@
+"""What the task-space laws share: end-effector kinematics, a singularity-robust
+inverse of the Jacobian, and the reachability check of a target.
+
+The arm has 3 DOF, so the operational space is the end-effector position
+x in R^3 (m, base frame), as in the report: of the analytical Jacobian
+J_A = [J_P; T(phi)^-1 J_O] (Siciliano eq. 3.66) only the 3x3 position block is
+used, and that block is the geometric J_P. Forces are 3-vectors (N, base frame).
+
+Force sign convention: a Measurement's ``force`` and the laws' ``f_desired``
+are the force the environment exerts ON the end-effector (what
+/ft_sensor/wrench carries). The textbook's f_e (Siciliano ch. 9) is the force
+of the end-effector on the environment, its negative; the force laws convert.
+"""
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from rrp3_description import UnreachableError
+
+from .. import validation as v
+from ..trajectory import Constant
+from .base import TASK, ControlLaw
+
+try:        # one pass over the DH chain for p, J_P and Jdot_P qd (the fast path)
+    from rrp3_description.batch import SCALAR as _SCALAR
+    from rrp3_description.chain import frames_flat, jacobian_columns, jacobian_dot_columns
+except ImportError:     # pragma: no cover - the public API below gives the same numbers
+    frames_flat = None
+
+#: Manipulability w = |det J_P| below which the inverse is damped (Nakamura &
+#: Hanafusa's variable damping, Siciliano sec. 3.7.3): lambda^2 = LAMBDA_MAX^2
+#: (1 - w / W_DLS)^2. At the nominal pose w = 0.094; w < W_DLS only within
+#: ~0.3 rad of the fold of link 3 (q3 = +-pi/2, the top and bottom of the
+#: workspace, z > 0.37 m or z < -0.07 m) or with the prismatic joint fully
+#: retracted and link 3 near vertical. Units: J_P has columns in m/rad and
+#: m/m, so w is in m^2; LAMBDA_MAX in m.
+W_DLS = 0.03
+LAMBDA_MAX = 0.1
+
+
+def task_kinematics(robot, q: np.ndarray, qd: np.ndarray):
+    """(p, J_P, Jdot_P qd): end-effector position [m], the 3x3 position Jacobian
+    [m/rad | 1] and the bias acceleration Jdot_P(q, qd) qd [m/s^2], base frame.
+
+    Same numbers as robot.ee_position, robot.jacobian(q)[:3] and
+    robot.jacobian_dot(q, qd)[:3] @ qd (checked by the tests), in one pass.
+    """
+    if frames_flat is None:     # pragma: no cover
+        J = robot.jacobian(q)[:3]
+        return robot.ee_position(q), J, robot.jacobian_dot(q, qd)[:3] @ qd
+    m = robot.model
+    qs = q.tolist()
+    qds = qd.tolist()
+    F = frames_flat(m, qs, _SCALAR)
+    point = F[-1][9:12]
+    P, A = jacobian_columns(m, F, point)
+    Pd, _ = jacobian_dot_columns(m, P, A, qds)
+    bx = by = bz = 0.0
+    for j, w in enumerate(qds):
+        c = Pd[j]
+        bx += c[0] * w
+        by += c[1] * w
+        bz += c[2] * w
+    J = np.array(P).T
+    return np.array(point), J, np.array((bx, by, bz))
+
+
+def position_jacobian(robot, q: np.ndarray):
+    """(p, J_P): end-effector position [m] and the 3x3 position Jacobian."""
+    if frames_flat is None:     # pragma: no cover
+        return robot.ee_position(q), robot.jacobian(q)[:3]
+    F = frames_flat(robot.model, q.tolist(), _SCALAR)
+    point = F[-1][9:12]
+    P, _ = jacobian_columns(robot.model, F, point)
+    return np.array(point), np.array(P).T
+
+
+def robust_solve(J: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """J^-1 v, damped near singularities (Siciliano sec. 3.7.3, eq. 3.59 damped).
+
+    Away from singularities (w = |det J| >= W_DLS) the exact inverse; closer,
+    the damped least-squares solution J^T (J J^T + lambda^2 I)^-1 v with
+    lambda^2 = LAMBDA_MAX^2 (1 - w / W_DLS)^2, continuous at w = W_DLS and
+    bounded at w = 0 (gain <= 1 / (2 LAMBDA_MAX) along a lost direction).
+    """
+    (a, b, c), (d, e, f), (g, h, i) = J.tolist()
+    c0, c1, c2 = e * i - f * h, f * g - d * i, d * h - e * g     # cofactors of row 0
+    det = a * c0 + b * c1 + c * c2
+    w = abs(det)
+    if w >= W_DLS:
+        x, y, z = v.tolist()
+        inv = 1.0 / det
+        return np.array((
+            (c0 * x + (c * h - b * i) * y + (b * f - c * e) * z) * inv,
+            (c1 * x + (a * i - c * g) * y + (c * d - a * f) * z) * inv,
+            (c2 * x + (b * g - a * h) * y + (a * e - b * d) * z) * inv))
+    lam = LAMBDA_MAX * (1.0 - w / W_DLS)
+    return J.T @ np.linalg.solve(J @ J.T + (lam * lam) * np.eye(3), v)
+
+
+def unreachable_reason(robot, x) -> Optional[str]:
+    """None if the position x [m, base frame] is reachable inside the joint
+    limits, else the reason (robot.ik's UnreachableError message)."""
+    try:
+        robot.ik(np.asarray(x, dtype=float))
+    except UnreachableError as e:
+        return str(e)
+    return None
+
+
+class TaskSpaceLaw(ControlLaw):
+    """A law whose reference is the end-effector position x_d [m, base frame].
+
+    ``x_desired`` (a constructor argument of every task-space law) is the
+    constant set-point it starts with when no ``reference`` is given; the
+    node replaces it with a quintic when trajectory_duration > 0.
+    """
+
+    space = TASK
+
+    def __init__(self, robot, reference=None, x_desired=None) -> None:
+        if reference is None and x_desired is not None:
+            reference = Constant(v.vector('x_desired', x_desired, 3))
+        super().__init__(robot, reference)
+
+    def coordinates(self, q: np.ndarray) -> np.ndarray:
+        """The end-effector position x_e(q) [m, base frame]: what the law regulates."""
+        return self.robot.ee_position(q)
+
+    def check_target(self, x) -> Optional[str]:
+        """A warning naming the target and why it cannot be reached, or None.
+
+        An unreachable target is still accepted: the law stays bounded (efforts
+        saturate, the damped inverse keeps y finite at the workspace boundary)
+        and the error settles at a non-zero value (report sec. 5.4).
+        """
+        why = unreachable_reason(self.robot, x)
+        if why is None:
+            return None
+        return (f'{self.name}: target x_desired = {np.asarray(x, dtype=float).tolist()} m is '
+                f'outside the workspace ({why}); the arm will stop at the boundary with a '
+                'steady error')
+
+
+def clip_effort(robot, u: np.ndarray) -> np.ndarray:
+    """u clipped to the robot's effort limits [N m | N] (what the plant applies).
+
+    With finite q, q', forces and gains every law's u is finite (the damped
+    inverse has no division by zero); the node refuses to send a non-finite
+    effort in any case.
+    """
+    lim = robot.effort_limit
+    return np.minimum(np.maximum(u, -lim), lim)
+
+
+def diagonal_gains(name: str, value, positive: bool = False) -> np.ndarray:
+    """A per-axis gain (3 values, base frame): finite, >= 0 (or > 0)."""
+    if positive:
+        return v.vector(name, value, 3, positive=True)
+    return v.gains(name, value)
