@@ -195,7 +195,14 @@ class ControllerNode:
         now = time.monotonic()
         if now - self._last_log.get(key, -math.inf) >= period:
             self._last_log[key] = now
-            getattr(self.log, level)(text)
+            # One call site per severity: rclpy refuses a call site whose
+            # severity changes between calls ("Logger severity cannot be changed").
+            if level == 'info':
+                self.log.info(text)
+            elif level == 'error':
+                self.log.error(text)
+            else:
+                self.log.warning(text)
 
     def _reject(self, what: str, why: str) -> None:
         self.rejected += 1

@@ -2,7 +2,8 @@
 
 Every kernel is written once on *components* (3-vectors spelled out as x, y,
 z).  A component is a Python float for one state (fast: no numpy call in the
-inner loops) or a numpy array of shape (N,) for N states (vectorised).
+inner loops) or a numpy array of shape (N,) for N states (vectorised), or a
+traced symbol when :mod:`.codegen` specialises a kernel to a model.
 """
 from __future__ import annotations
 
@@ -18,15 +19,31 @@ def _sign(x: float) -> float:
     return (x > 0.0) - (x < 0.0)
 
 
+def _positive(x: float, message: str) -> float:
+    if x <= 0.0:
+        raise ValueError(message)
+    return x
+
+
+def _unchecked(x: Any, message: str) -> Any:
+    return x
+
+
 class Backend(NamedTuple):
-    """Elementwise functions for the component type."""
+    """Elementwise functions for the component type.
+
+    ``positive(x, message)`` returns x, raising ValueError(message) first if
+    x <= 0 for one state (a pivot of an SPD solve); arrays are not checked,
+    as np.linalg.solve does not check them.
+    """
     cos: Callable[[Any], Any]
     sin: Callable[[Any], Any]
     sign: Callable[[Any], Any]
+    positive: Callable[[Any, str], Any] = _unchecked
 
 
-SCALAR = Backend(math.cos, math.sin, _sign)
-VECTOR = Backend(np.cos, np.sin, np.sign)
+SCALAR = Backend(math.cos, math.sin, _sign, _positive)
+VECTOR = Backend(np.cos, np.sin, np.sign, _unchecked)
 
 
 def backend_for(batch: int | None) -> Backend:
@@ -34,12 +51,17 @@ def backend_for(batch: int | None) -> Backend:
 
 
 def split(x: Any, n: int, name: str = "q") -> tuple[list, int | None]:
-    """Shape (n,) -> (list of n floats, None); shape (N, n) -> (n arrays (N,), N)."""
+    """Shape (n,) -> (list of n floats, None); shape (N, n) -> (n arrays (N,), N).
+
+    The arrays are column views of ``x`` (no copy: the kernels never write
+    into their inputs, and a transposed copy of a large batch costs more
+    than the strided reads).
+    """
     a = np.asarray(x, dtype=float)
-    if a.shape == (n,):
+    if a.ndim == 1 and a.shape[0] == n:
         return a.tolist(), None
     if a.ndim == 2 and a.shape[1] == n:
-        return list(np.ascontiguousarray(a.T)), a.shape[0]
+        return [a[:, k] for k in range(n)], a.shape[0]
     raise ValueError(f"{name} must have shape ({n},) or (N, {n}), got {a.shape}")
 
 

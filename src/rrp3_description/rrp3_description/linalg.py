@@ -1,12 +1,14 @@
-"""Small linear-algebra helpers: damped least squares and a pure-Python SPD solve."""
+"""Small linear-algebra helpers: damped least squares and pure-Python SPD solves."""
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
-__all__ = ["damped_least_squares", "solve_spd"]
+from .batch import SCALAR, Backend
+
+__all__ = ["damped_least_squares", "solve_spd", "solve_spd_ldl"]
 
 
 def damped_least_squares(J: np.ndarray, v: np.ndarray, damping: float) -> np.ndarray:
@@ -64,4 +66,39 @@ def solve_spd(A: Sequence[Sequence[float]], b: Sequence[float]) -> list[float]:
         for k in range(i + 1, n):
             s -= L[k][i] * x[k]
         x[i] = s / L[i][i]
+    return x
+
+
+def solve_spd_ldl(A: Sequence[Sequence[Any]], b: Sequence[Any], be: Backend = SCALAR) -> list:
+    """Solve A x = b for a small SPD A by A = L D L^T (no square roots), on components.
+
+    Uses only A's lower triangle.  The entries are floats, (N,) arrays (N
+    systems at once) or traced values (:mod:`.codegen`).  The pivots d_i are
+    Cholesky's squared diagonal, so ``be.positive`` raises the same error as
+    :func:`solve_spd` for one state that is not positive definite.
+    """
+    n = len(b)
+    L: list[list[Any]] = [[0.0] * n for _ in range(n)]
+    E: list[list[Any]] = [[0.0] * n for _ in range(n)]     # E[j][i] = L[j][i] d[i]
+    d: list[Any] = [0.0] * n
+    for j in range(n):
+        s = A[j][j]
+        for i in range(j):
+            e = A[j][i]
+            for k in range(i):
+                e = e - E[j][k] * L[i][k]
+            E[j][i] = e
+            L[j][i] = e / d[i]
+            s = s - e * L[j][i]
+        d[j] = be.positive(s, "matrix is not positive definite")
+    y = list(b)
+    for i in range(n):
+        for k in range(i):
+            y[i] = y[i] - L[i][k] * y[k]
+    x: list[Any] = [0.0] * n
+    for i in range(n - 1, -1, -1):
+        v = y[i] / d[i]
+        for k in range(i + 1, n):
+            v = v - L[k][i] * x[k]
+        x[i] = v
     return x

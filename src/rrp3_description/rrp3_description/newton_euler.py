@@ -14,7 +14,7 @@ from typing import Any, Sequence
 from .batch import Backend
 from .model import Model
 
-__all__ = ["rnea"]
+__all__ = ["rnea", "mass_matrix_ne"]
 
 
 def rnea(m: Model, q: Sequence[Any], qd: Sequence[Any], qdd: Sequence[Any], be: Backend,
@@ -112,3 +112,21 @@ def rnea(m: Model, q: Sequence[Any], qd: Sequence[Any], qdd: Sequence[Any], be: 
             fx, fy = c * fx - s * fy, s * fx + c * fy
             mx, my = c * mx - s * my, s * mx + c * my
     return tau
+
+
+def mass_matrix_ne(m: Model, q: Sequence[Any], be: Backend) -> list:
+    """B(q) by unit accelerations (Walker & Orin's method): column j is the NE
+    tau for qd = 0, qdd = e_j, without gravity and friction.
+
+    Only the lower triangle is computed (b_ij, i >= j: joint i's force for a
+    unit acceleration of joint j, the cheaper half once the constants are
+    folded) and mirrored, so B is exactly symmetric.
+    """
+    n = m.n
+    zero = [0.0] * n
+    B = [[0.0] * n for _ in range(n)]
+    for j in range(n):
+        col = rnea(m, q, zero, [1.0 if k == j else 0.0 for k in range(n)], be, gravity=False, friction=False)
+        for i in range(j, n):
+            B[i][j] = B[j][i] = col[i]
+    return B

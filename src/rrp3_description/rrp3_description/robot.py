@@ -1,26 +1,32 @@
-"""The :class:`Robot` facade: one object with the whole model of the arm."""
+"""The :class:`Robot` facade: one object with the whole model of the arm.
+
+The quantities are the component kernels of :mod:`.kernels`, specialised to
+the robot's model by :mod:`.codegen` (straight-line Python with the model's
+constants folded in, generated and compiled on first use) unless the robot is
+built with ``specialise=False``, which runs the generic kernels (the reference).
+"""
 from __future__ import annotations
 
-import functools
 from pathlib import Path
 from typing import Any, Callable, Literal
 
 import numpy as np
 
 from . import kinematics as kin
-from .batch import backend_for, pack, split
-from .chain import frames_flat, jacobian_columns
-from .dynamics import bdot, christoffel_matrix, kinetic_gradient, mass_terms
+from .batch import split
 from .ik import PositionIK
-from .linalg import solve_spd
+from .kernels import KERNELS, reference, specialised
 from .model import Model
-from .newton_euler import rnea
 from .params import RobotParams, load_params
 from .paths import packaged_robot_yaml
 
 __all__ = ["Robot", "load_robot"]
 
 Method = Literal["newton_euler", "lagrange", "lagrange_derivatives"]
+_METHODS = frozenset(("newton_euler", "lagrange", "lagrange_derivatives"))
+_WRENCH_SHAPES = ((3,), (6,))
+_asarray = np.asarray
+_array = np.array
 
 
 def _readonly(values: list[float]) -> np.ndarray:
@@ -30,31 +36,39 @@ def _readonly(values: list[float]) -> np.ndarray:
 
 
 #: Vectorised calls run in blocks of this many states, so that the (N,)
-#: temporaries of the kernels stay in cache (about 1.8x faster at N = 1e5).
+#: temporaries of the kernels stay in cache.
 CHUNK = 8192
 
 
-def _in_chunks(method: Callable) -> Callable:
-    """Run a vectorised method block by block over states when N > CHUNK.
+def _blocks(fn: Callable[..., tuple], groups: list, size: int, batch: int) -> np.ndarray:
+    """Run a vectorised kernel block by block over the states: (batch, size) result.
 
-    Positional/keyword numpy arguments of shape (N, k) are sliced; everything
-    else is passed on unchanged; the results are concatenated along axis 0.
+    ``groups``: lists of components, each an (batch,) array or a float (the
+    same for every state).
     """
-    @functools.wraps(method)
-    def wrapper(self, *args, **kwargs):
-        a0 = args[0] if args else None
-        if not (isinstance(a0, np.ndarray) and a0.ndim == 2 and a0.shape[0] > CHUNK):
-            return method(self, *args, **kwargs)
-        N = a0.shape[0]
+    out = np.empty((batch, size))
+    chunk = CHUNK
+    for start in range(0, batch, chunk):
+        if batch <= chunk:
+            part, sl = groups, slice(None)
+        else:
+            sl = slice(start, start + chunk)
+            part = [[c[sl] if isinstance(c, np.ndarray) else c for c in g] for g in groups]
+        for k, v in enumerate(fn(*part)):
+            out[sl, k] = v
+    return out
 
-        def cut(v, sl):
-            return v[sl] if isinstance(v, np.ndarray) and v.ndim == 2 and v.shape[0] == N else v
-        parts = []
-        for start in range(0, N, CHUNK):
-            sl = slice(start, start + CHUNK)
-            parts.append(method(self, *(cut(a, sl) for a in args), **{k: cut(v, sl) for k, v in kwargs.items()}))
-        return np.concatenate(parts)
-    return wrapper
+
+class _OneState(dict):
+    """Kernel name (or (name, wrench size)) -> the robot's one-state kernel, compiled on first use."""
+
+    def __init__(self, robot: "Robot") -> None:
+        super().__init__()
+        self._robot = robot
+
+    def __missing__(self, key: str | tuple[str, int]) -> Callable[..., tuple]:
+        fn = self[key] = self._robot.kernel(*key) if isinstance(key, tuple) else self._robot.kernel(key)
+        return fn
 
 
 def load_robot(path: str | Path | None = None) -> "Robot":
@@ -71,7 +85,7 @@ class Robot:
     return a leading N axis.
     """
 
-    def __init__(self, params: RobotParams) -> None:
+    def __init__(self, params: RobotParams, specialise: bool = True) -> None:
         self.params = params
         self.model = Model.from_params(params)
         self.n = self.model.n
@@ -81,6 +95,11 @@ class Robot:
         self.effort_limit = _readonly([j.limits.effort for j in params.joints])
         self.velocity_limit = _readonly([j.limits.velocity for j in params.joints])
         self._ik = PositionIK(params)
+        #: True: generated kernels (:mod:`.codegen`); False: the generic ones.
+        self.specialise = bool(specialise)
+        self._fns: dict[tuple, Callable[..., tuple]] = {}
+        self._one = _OneState(self)
+        self._state = (self.n,)
 
     def with_friction(self, viscous: Any = None, coulomb: Any = None) -> "Robot":
         """A copy of this robot with other joint friction (per joint; None keeps it).
@@ -101,44 +120,124 @@ class Robot:
                         f"friction {name} must be {self.n} finite values >= 0, got {v.tolist()}")
                 f = dataclasses.replace(f, **{name: float(v[i])})
             joints.append(dataclasses.replace(j, friction=f))
-        return Robot(dataclasses.replace(self.params, joints=tuple(joints)))
+        return Robot(dataclasses.replace(self.params, joints=tuple(joints)), self.specialise)
 
     def __repr__(self) -> str:
         return f"Robot({self.params.name!r}, joints={self.joint_names}, source={self.params.source!r})"
 
+    def __getstate__(self) -> dict:
+        """Pickled without the compiled kernels (they are generated again on first use)."""
+        state = dict(self.__dict__)
+        del state["_fns"], state["_one"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._fns = {}
+        self._one = _OneState(self)
+
+    # ------------------------------------------------------------- evaluation
+    # Every quantity has a per-call fast path for one state given as n numbers
+    # (np.asarray, a shape test, tolist, the one-state kernel, np.array) and
+    # a general path (_run) for arrays of states and the external wrench.
+    def kernel(self, name: str, wrench: int | None = None, vector: bool = False) -> Callable[..., tuple]:
+        """The compiled kernel ``name`` of :data:`.kernels.KERNELS` this robot runs:
+        ``fn(q, ...)`` on lists of components (a wrench list f of 3 or 6 last,
+        for ``wrench``), returning a tuple of components; ``vector`` for (N,) arrays."""
+        key = (name, wrench, vector)
+        fn = self._fns.get(key)
+        if fn is None:
+            fn = self._fns[key] = (specialised if self.specialise else reference)(self.model, name, wrench, vector)
+        return fn
+
+    def _run(self, name: str, batch: int | None, groups: list, f_ext: Any = None) -> np.ndarray:
+        """Evaluate kernel ``name`` on split arguments (components, see :func:`.batch.split`); shaped result."""
+        wrench = None
+        if f_ext is not None:
+            f = self._wrench(f_ext, batch)
+            groups = groups + [f]
+            wrench = len(f)
+        shape = KERNELS[name].shape(self.n)
+        if batch is None:
+            return _array(self.kernel(name, wrench)(*groups)).reshape(shape)
+        size = int(np.prod(shape, dtype=int))
+        return _blocks(self.kernel(name, wrench, True), groups, size, batch).reshape((batch,) + shape)
+
+    def _run_q(self, name: str, a: np.ndarray) -> np.ndarray:
+        qs, batch = split(a, self.n)
+        return self._run(name, batch, [qs])
+
+    def _split2(self, q: Any, qd: Any) -> tuple[list, list, int | None]:
+        """(q, qd) components and their batch; one of them may be a single state (broadcast)."""
+        qs, b1 = split(q, self.n)
+        qds, b2 = split(qd, self.n, "qd")
+        if b1 is not None and b2 is not None and b1 != b2:
+            raise ValueError("q and qd must have the same shape")
+        return qs, qds, (b1 if b2 is None else b2)
+
+    def _split3(self, q: Any, qd: Any, x: Any, name: str) -> tuple[list, list, list, int | None]:
+        """(q, qd, x) components and their common batch (ValueError unless the shapes agree)."""
+        qs, batch = split(q, self.n)
+        qds, b2 = split(qd, self.n, "qd")
+        xs, b3 = split(x, self.n, name)
+        if not (batch == b2 == b3):
+            raise ValueError(f"q, qd and {name} must have the same shape")
+        return qs, qds, xs, batch
+
+    def _energy(self, name: str, q: np.ndarray, qd: np.ndarray | None) -> Any:
+        if qd is None:
+            qs, batch = split(q, self.n)
+            groups = [qs]
+        else:
+            qs, qds, batch = self._split2(q, qd)
+            groups = [qs, qds]
+        if batch is None:
+            return self.kernel(name)(*groups)[0]
+        return _blocks(self.kernel(name, None, True), groups, 1, batch)[:, 0]
+
     # ---------------------------------------------------------------- kinematics
-    @_in_chunks
     def fk(self, q: Any) -> np.ndarray:
         """4x4 pose base_link -> end-effector (report eq. 3); vectorised."""
-        return kin.fk(self.model, q)
+        a = _asarray(q, dtype=float)
+        if a.shape == self._state:
+            return _array(self._one["fk"](a.tolist())).reshape(4, 4)
+        return self._run_q("fk", a)
 
     def frames(self, q: Any) -> list[np.ndarray]:
         """Poses of base, frame 0..n and end-effector, all in base_link; vectorised."""
         return kin.frames(self.model, q)
 
-    @_in_chunks
     def ee_position(self, q: Any) -> np.ndarray:
         """End-effector position (m, base_link); vectorised."""
-        return kin.ee_position(self.model, q)
+        a = _asarray(q, dtype=float)
+        if a.shape == self._state:
+            return _array(self._one["ee_position"](a.tolist()))
+        return self._run_q("ee_position", a)
 
     def ik(self, p: Any) -> list[np.ndarray]:
         """All joint vectors inside the limits reaching position p (m, base_link),
         sorted; raises UnreachableError saying why if there is none (report eqs. 5-11)."""
         return self._ik.solve(p)
 
-    @_in_chunks
     def jacobian(self, q: Any) -> np.ndarray:
         """6 x n geometric Jacobian [linear; angular], base frame, end-effector
         point (Siciliano eq. 3.30); vectorised."""
-        return kin.jacobian(self.model, q)
+        a = _asarray(q, dtype=float)
+        if a.shape == self._state:
+            return _array(self._one["jacobian"](a.tolist())).reshape(6, self.n)
+        return self._run_q("jacobian", a)
 
     def analytical_jacobian(self, q: Any) -> np.ndarray:
         """6 x n analytical Jacobian of [p; ZYZ(R_be)] = [J_P; T(phi)^-1 J_O] (eq. 3.66)."""
         return kin.analytical_jacobian(self.model, q)
 
     def jacobian_dot(self, q: Any, qd: Any) -> np.ndarray:
-        """d/dt of the geometric Jacobian along qd (6 x n, analytic)."""
-        return kin.jacobian_dot(self.model, q, qd)
+        """d/dt of the geometric Jacobian along qd (6 x n, analytic); vectorised."""
+        a, b = _asarray(q, dtype=float), _asarray(qd, dtype=float)
+        if a.shape == b.shape == self._state:
+            return _array(self._one["jacobian_dot"](a.tolist(), b.tolist())).reshape(6, self.n)
+        qs, qds, batch = self._split2(a, b)
+        return self._run("jacobian_dot", batch, [qs, qds])
 
     def analytical_jacobian_dot(self, q: Any, qd: Any) -> np.ndarray:
         """d/dt of the analytical Jacobian along qd (6 x n)."""
@@ -150,37 +249,31 @@ class Robot:
         return kin.zyz(R)
 
     # ------------------------------------------------------------------ dynamics
-    @_in_chunks
     def mass_matrix(self, q: Any) -> np.ndarray:
         """B(q), n x n, symmetric positive definite (Siciliano eq. 7.32, with rotors); vectorised."""
-        qs, batch = split(q, self.n)
-        B = mass_terms(self.model, qs, backend_for(batch))[0]
-        return pack([v for row in B for v in row], (self.n, self.n), batch)
+        a = _asarray(q, dtype=float)
+        if a.shape == self._state:
+            return _array(self._one["mass_matrix"](a.tolist())).reshape(self.n, self.n)
+        return self._run_q("mass_matrix", a)
 
-    @_in_chunks
     def mass_matrix_derivative(self, q: Any) -> np.ndarray:
         """dB/dq as an array D[k, i, j] = d b_ij / d q_k (analytic); vectorised."""
-        qs, batch = split(q, self.n)
-        dB = mass_terms(self.model, qs, backend_for(batch), derivative=True)[1]
-        n = self.n
-        out = pack([v for Dk in dB for row in Dk for v in row], (n, n, n), batch)
-        return out
+        return self._run_q("mass_matrix_derivative", _asarray(q, dtype=float))
 
-    @_in_chunks
     def coriolis_matrix(self, q: Any, qd: Any) -> np.ndarray:
         """C(q, qd) from the Christoffel symbols (eq. 7.45): Bdot - 2C is skew; vectorised."""
-        qs, batch = split(q, self.n)
-        qds, _ = split(qd, self.n, "qd")
-        dB = mass_terms(self.model, qs, backend_for(batch), derivative=True)[1]
-        C = christoffel_matrix(dB, qds)
-        return pack([v for row in C for v in row], (self.n, self.n), batch)
+        a, b = _asarray(q, dtype=float), _asarray(qd, dtype=float)
+        if a.shape == b.shape == self._state:
+            return _array(self._one["coriolis_matrix"](a.tolist(), b.tolist())).reshape(self.n, self.n)
+        qs, qds, batch = self._split2(a, b)
+        return self._run("coriolis_matrix", batch, [qs, qds])
 
-    @_in_chunks
     def gravity(self, q: Any) -> np.ndarray:
         """g(q) = -sum m g0^T J_P (eq. 7.39), N m / N; vectorised."""
-        qs, batch = split(q, self.n)
-        g = mass_terms(self.model, qs, backend_for(batch), gravity=True, inertia=False)[2]
-        return pack(g, (self.n,), batch)
+        a = _asarray(q, dtype=float)
+        if a.shape == self._state:
+            return _array(self._one["gravity"](a.tolist()))
+        return self._run_q("gravity", a)
 
     def friction(self, qd: Any) -> np.ndarray:
         """Joint friction F_v qd + F_s sign(qd) (Siciliano sec. 7.3), N m / N; vectorised."""
@@ -189,64 +282,28 @@ class Robot:
         fs = np.array(self.model.coulomb)
         return fv * qd + fs * np.sign(qd)
 
-    @_in_chunks
     def kinetic_energy(self, q: Any, qd: Any) -> Any:
         """K = 1/2 qd^T B(q) qd (Siciliano sec. 7.1), J; vectorised."""
-        qs, batch = split(q, self.n)
-        qds, _ = split(qd, self.n, "qd")
-        B = mass_terms(self.model, qs, backend_for(batch))[0]
-        k = 0.0
-        for i in range(self.n):
-            for j in range(self.n):
-                k = k + qds[i] * B[i][j] * qds[j]
-        return 0.5 * k
+        return self._energy("kinetic_energy", q, qd)
 
-    @_in_chunks
     def potential_energy(self, q: Any) -> Any:
         """U = -sum m g0^T p_C over links and rotors (Siciliano sec. 7.1.3), J, zero at the base-frame origin; vectorised."""
-        qs, batch = split(q, self.n)
-        U = mass_terms(self.model, qs, backend_for(batch), gravity=True, inertia=False)[3]
-        return U if batch is None else np.broadcast_to(U, (batch,)).copy()
+        return self._energy("potential_energy", q, None)
 
-    @_in_chunks
     def total_energy(self, q: Any, qd: Any) -> Any:
         """K + U, J; vectorised."""
-        return self.kinetic_energy(q, qd) + self.potential_energy(q)
+        return self._energy("total_energy", q, qd)
 
     # ---------------------------------------------------------- external wrench
     def _wrench(self, f_ext: Any, batch: int | None) -> list:
+        """f_ext as 3 or 6 components (floats, or (N,) arrays for one wrench per state)."""
         a = np.asarray(f_ext, dtype=float)
         if a.shape[-1:] not in ((3,), (6,)) or a.ndim > 2 or (a.ndim == 2 and batch is None) \
                 or (a.ndim == 2 and a.shape[0] != batch):
             raise ValueError(f"f_ext must be 3 forces or a 6-wrench (force; moment), per state; got {a.shape}")
-        cols = a.tolist() if a.ndim == 1 else list(np.ascontiguousarray(a.T))
-        return cols + [0.0, 0.0, 0.0] if len(cols) == 3 else cols
-
-    def _tip(self, qs: list, f_ext: Any, batch: int | None, be) -> list:
-        """-f_ext expressed in frame n, moment about the origin of frame n (NE's f_{n+1}, mu_{n+1})."""
-        Fx, Fy, Fz, Mx, My, Mz = self._wrench(f_ext, batch)
-        T = frames_flat(self.model, qs, be)[self.model.n]
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = T[:9]
-        fx, fy, fz = -(r00 * Fx + r10 * Fy + r20 * Fz), -(r01 * Fx + r11 * Fy + r21 * Fz), -(r02 * Fx + r12 * Fy + r22 * Fz)
-        mx, my, mz = -(r00 * Mx + r10 * My + r20 * Mz), -(r01 * Mx + r11 * My + r21 * Mz), -(r02 * Mx + r12 * My + r22 * Mz)
-        tx, ty, tz = self.model.ee[9:12]                  # frame n -> ee origin, in frame n
-        return [fx, fy, fz, mx + ty * fz - tz * fy, my + tz * fx - tx * fz, mz + tx * fy - ty * fx]
-
-    def _jt_wrench(self, qs: list, f_ext: Any, batch: int | None, be) -> list:
-        """J^T f_ext (N m / N): J the linear part for 3 forces, the full geometric J for a 6-wrench."""
-        Fx, Fy, Fz, Mx, My, Mz = self._wrench(f_ext, batch)
-        F = frames_flat(self.model, qs, be)
-        P, A = jacobian_columns(self.model, F, F[-1][9:12])
-        out = []
-        for j in range(self.n):
-            v = P[j][0] * Fx + P[j][1] * Fy + P[j][2] * Fz
-            if A[j] is not None:
-                v = v + A[j][0] * Mx + A[j][1] * My + A[j][2] * Mz
-            out.append(v)
-        return out
+        return a.tolist() if a.ndim == 1 else [a[:, k] for k in range(a.shape[1])]
 
     # ------------------------------------------------------- inverse / forward
-    @_in_chunks
     def inverse_dynamics(self, q: Any, qd: Any, qdd: Any, method: Method = "newton_euler",
                          f_ext: Any = None) -> np.ndarray:
         """Joint forces tau = B qdd + C qd + g + friction(qd) - J^T f_ext (N m / N); vectorised.
@@ -262,55 +319,33 @@ class Robot:
           * "lagrange_derivatives": B qdd + Bdot qd - 1/2 (d(qd^T B qd)/dq)^T + g
             (report eqs. 23-26), Bdot = sum_k dB/dq_k qd_k.
         """
-        qs, batch = split(q, self.n)
-        qds, b2 = split(qd, self.n, "qd")
-        qdds, b3 = split(qdd, self.n, "qdd")
-        if not (batch == b2 == b3):
-            raise ValueError("q, qd and qdd must have the same shape")
-        be = backend_for(batch)
-        m = self.model
-        if method == "newton_euler":
-            tip = None if f_ext is None else self._tip(qs, f_ext, batch, be)
-            return pack(rnea(m, qs, qds, qdds, be, tip), (self.n,), batch)
-        if method not in ("lagrange", "lagrange_derivatives"):
+        a, b, c = _asarray(q, dtype=float), _asarray(qd, dtype=float), _asarray(qdd, dtype=float)
+        if a.shape == b.shape == c.shape == self._state and method in _METHODS:
+            if f_ext is None:
+                return _array(self._one[method](a.tolist(), b.tolist(), c.tolist()))
+            f = _asarray(f_ext, dtype=float)
+            if f.shape in _WRENCH_SHAPES:
+                return _array(self._one[method, f.shape[0]](a.tolist(), b.tolist(), c.tolist(), f.tolist()))
+        qs, qds, qdds, batch = self._split3(a, b, c, "qdd")
+        if method not in _METHODS:
             raise ValueError(f"unknown method {method!r}: 'newton_euler', 'lagrange' or 'lagrange_derivatives'")
-        n = self.n
-        B, dB, g, _ = mass_terms(m, qs, be, derivative=True, gravity=True)
-        tau = [sum((B[i][j] * qdds[j] for j in range(n)), g[i]) for i in range(n)]
-        if method == "lagrange":
-            C = christoffel_matrix(dB, qds)
-            tau = [tau[i] + sum((C[i][j] * qds[j] for j in range(n)), 0.0) for i in range(n)]
-        else:
-            Bd = bdot(dB, qds)
-            grad = kinetic_gradient(dB, qds)
-            tau = [tau[i] + sum((Bd[i][j] * qds[j] for j in range(n)), 0.0) - 0.5 * grad[i] for i in range(n)]
-        for i in range(n):
-            if m.viscous[i] or m.coulomb[i]:
-                tau[i] = tau[i] + m.viscous[i] * qds[i] + m.coulomb[i] * be.sign(qds[i])
-        if f_ext is not None:
-            jt = self._jt_wrench(qs, f_ext, batch, be)
-            tau = [tau[i] - jt[i] for i in range(n)]
-        return pack(tau, (n,), batch)
+        return self._run(method, batch, [qs, qds, qdds], f_ext)
 
-    @_in_chunks
     def forward_dynamics(self, q: Any, qd: Any, tau: Any, f_ext: Any = None) -> np.ndarray:
         """qdd = B^-1 (tau - C qd - g - friction(qd) + J^T f_ext) (direct dynamics, Siciliano sec. 7.6); vectorised.
 
         ``f_ext`` as in :meth:`inverse_dynamics` (environment ON end-effector,
         base frame).  The bias C qd + g + friction - J^T f_ext is one NE pass
-        with qdd = 0; B is solved by Cholesky, never inverted.
+        with qdd = 0 and B comes from NE passes with unit accelerations; the
+        system is solved by L D L^T, B is never inverted.
         """
-        qs, batch = split(q, self.n)
-        qds, b2 = split(qd, self.n, "qd")
-        taus, b3 = split(tau, self.n, "tau")
-        if not (batch == b2 == b3):
-            raise ValueError("q, qd and tau must have the same shape")
-        be = backend_for(batch)
-        tip = None if f_ext is None else self._tip(qs, f_ext, batch, be)
-        bias = rnea(self.model, qs, qds, [0.0] * self.n, be, tip)
-        B = mass_terms(self.model, qs, be)[0]
-        rhs = [taus[i] - bias[i] for i in range(self.n)]
-        if batch is None:
-            return np.array(solve_spd(B, rhs))
-        Bm = pack([v for row in B for v in row], (self.n, self.n), batch)
-        return np.linalg.solve(Bm, pack(rhs, (self.n,), batch)[..., None])[..., 0]
+        a, b, c = _asarray(q, dtype=float), _asarray(qd, dtype=float), _asarray(tau, dtype=float)
+        if a.shape == b.shape == c.shape == self._state:
+            if f_ext is None:
+                return _array(self._one["forward_dynamics"](a.tolist(), b.tolist(), c.tolist()))
+            f = _asarray(f_ext, dtype=float)
+            if f.shape in _WRENCH_SHAPES:
+                return _array(self._one["forward_dynamics", f.shape[0]](a.tolist(), b.tolist(), c.tolist(),
+                                                                        f.tolist()))
+        qs, qds, taus, batch = self._split3(a, b, c, "tau")
+        return self._run("forward_dynamics", batch, [qs, qds, taus], f_ext)

@@ -53,3 +53,21 @@ def test_solve_spd(rng):
     np.testing.assert_allclose(solve_spd(A.tolist(), b.tolist()), np.linalg.solve(A, b), atol=1e-12)
     with pytest.raises(ValueError):
         solve_spd([[1.0, 2.0], [2.0, 1.0]], [1.0, 1.0])
+
+
+def test_solve_spd_ldl_on_floats_and_arrays(rng):
+    from rrp3_description.batch import VECTOR
+    from rrp3_description.linalg import solve_spd_ldl
+    for n in (1, 2, 3, 5):
+        A = rng.normal(size=(n, n))
+        A = A @ A.T + n * np.eye(n)
+        b = rng.normal(size=n)
+        np.testing.assert_allclose(solve_spd_ldl(A.tolist(), b.tolist()), np.linalg.solve(A, b), rtol=1e-12, atol=1e-13)
+    N = 7                                            # N systems at once, components (N,) arrays
+    As = rng.normal(size=(N, 3, 3))
+    As = As @ As.transpose(0, 2, 1) + 3 * np.eye(3)
+    bs = rng.normal(size=(N, 3))
+    x = solve_spd_ldl([[As[:, i, j] for j in range(3)] for i in range(3)], [bs[:, i] for i in range(3)], VECTOR)
+    np.testing.assert_allclose(np.array(x).T, np.linalg.solve(As, bs[..., None])[..., 0], rtol=1e-12, atol=1e-13)
+    with pytest.raises(ValueError, match="not positive definite"):
+        solve_spd_ldl([[1.0, 2.0], [2.0, 1.0]], [1.0, 1.0])

@@ -53,8 +53,11 @@ def test_inverse_dynamics_tracks_a_quintic_in_lockstep(ros):
     probe.wait_for(lambda: states and stamp_s(states[-1]) >= 2.5, 60, '2.5 s of sim time')
     err = np.array([s.error for s in states])
     ref = np.array([s.reference for s in states])
-    # It really moved along a trajectory (the reference changed smoothly) ...
-    assert np.ptp(ref[:, 0]) == pytest.approx(1.0, abs=1e-9)
+    # It really moved along the trajectory, from (near) the start to the goal ...
+    # (the first states may reach the probe after discovery: the quintic's
+    # first 0.1 s move it less than 1e-3)
+    assert ref[0, 0] < 1e-3 and ref[-1, 0] == pytest.approx(1.0, abs=1e-12)
+    assert stamp_s(states[0]) < 0.1
     # ... and tracked it throughout.
     assert np.max(np.abs(err)) < 1e-3, np.max(np.abs(err), axis=0)
 
@@ -62,7 +65,8 @@ def test_inverse_dynamics_tracks_a_quintic_in_lockstep(ros):
 def _lockstep_run(ros, n):
     probe = ros.probe()
     box = probe.listen(itf.JOINT_STATES, JointState, depth=5000)
-    sim = ros.start('simulator', 'simulator', params={'mode': 'lockstep',
+    # min_subscribers 2: the controller and this probe, so the probe hears state 0.
+    sim = ros.start('simulator', 'simulator', params={'mode': 'lockstep', 'min_subscribers': 2,
                                                       'initial_positions': [0.2, -0.1, 0.3]})
     ctl = ros.start('controller', 'controller', params={'q_desired': [0.7, -0.2, -0.4]})
     probe.wait_for(lambda: len(box) >= n, 60, f'{n} joint states')

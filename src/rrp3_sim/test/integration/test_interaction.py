@@ -368,8 +368,12 @@ def test_force_law_waits_for_a_wrench_and_says_so(ros):
     w.header.frame_id = 'base_link'
     w.header.stamp = js.header.stamp
     w_pub.publish(w)
-    js.header.stamp.nanosec = 2_000_000
-    time.sleep(0.2)
-    js_pub.publish(js)
+    # The waiting state is answered as soon as its wrench is there ...
     probe.wait_for(lambda: len(cmds) > 0, 10, 'a command once a wrench arrived')
-    assert cmds[-1].layout.dim[0].label == itf.make_tag(2_000_000)
+    assert cmds[0].layout.dim[0].label == itf.make_tag(1_000_000)
+    # ... and the next one with it.
+    w.header.stamp.nanosec = js.header.stamp.nanosec = 2_000_000
+    w_pub.publish(w)
+    js_pub.publish(js)
+    probe.wait_for(lambda: len(cmds) > 1, 10, 'the next command')
+    assert [c.layout.dim[0].label for c in cmds] == [itf.make_tag(1_000_000), itf.make_tag(2_000_000)]

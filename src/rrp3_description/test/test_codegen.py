@@ -1,0 +1,253 @@
+"""The generated kernels (rrp3_description.codegen): the tracer's folding and
+sharing, the emitted source, and equality with the generic kernels they are
+traced from, on every fixture arm, with and without an external wrench."""
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from rrp3_description import Robot
+from rrp3_description.batch import SCALAR, VECTOR
+from rrp3_description.codegen import Graph, Sym, compile_kernel, emit, main, trace
+from rrp3_description.dynamics import mass_terms
+from rrp3_description.kernels import KERNELS, reference, specialised, trace_kernel
+from rrp3_description.linalg import solve_spd_ldl
+from rrp3_description.newton_euler import mass_matrix_ne
+
+VARIANTS = [(name, w) for name, k in KERNELS.items() for w in ((None, 3, 6) if k.wrench else (None,))]
+ARMS = ["robot", "motor_robot", "generic_robot", "generic_robot_nomotors"]
+REL = 1e-12
+
+
+def _groups(robot: Robot, name: str, wrench, rng, N=None):
+    """Random input groups of kernel ``name``: lists of floats (N None) or of (N,) arrays."""
+    shape = () if N is None else (N,)
+    out = []
+    for g in KERNELS[name].inputs:
+        if g == "q":
+            v = rng.uniform(robot.lower, robot.upper, shape + (robot.n,))
+        else:
+            v = rng.uniform(-10 if g == "tau" else -3, 10 if g == "tau" else 3, shape + (robot.n,))
+        out.append(v)
+    if wrench is not None:
+        out.append(rng.uniform(-20, 20, shape + (wrench,)))
+    return [v.tolist() if N is None else list(np.ascontiguousarray(v.T)) for v in out]
+
+
+def _assert_close(got, want, what):
+    got, want = np.array(got, dtype=float), np.array(want, dtype=float)
+    assert got.shape == want.shape, what
+    scale = max(1.0, float(np.abs(want).max()))
+    err = float(np.abs(got - want).max())
+    assert err <= REL * scale, f"{what}: max |generated - generic| = {err:.3g} (scale {scale:.3g})"
+
+
+# ------------------------------------------------------ equality with the generic kernels
+@pytest.mark.parametrize("arm", ARMS)
+def test_generated_kernels_equal_the_generic_ones(request, arm, rng):
+    robot = request.getfixturevalue(arm)
+    m = robot.model
+    for name, w in VARIANTS:
+        gen, ref = specialised(m, name, w), reference(m, name, w)
+        for _ in range(25):
+            g = _groups(robot, name, w, rng)
+            _assert_close(gen(*g), ref(*g), f"{arm} {name} f{w} one state")
+        g = _groups(robot, name, w, rng, N=40)
+        want = np.array([np.broadcast_to(v, (40,)) for v in reference(m, name, w, vector=True)(*g)])
+        _assert_close([np.broadcast_to(v, (40,)) for v in specialised(m, name, w, vector=True)(*g)], want,
+                      f"{arm} {name} f{w} arrays")
+        one = np.array([gen(*[[float(c[i]) for c in grp] for grp in g]) for i in range(40)]).T
+        _assert_close(one, want, f"{arm} {name} f{w} arrays vs one state")
+
+
+@pytest.mark.parametrize("arm", ARMS)
+def test_robot_equals_its_generic_reference(request, arm, rng):
+    """The public API of a specialised Robot and of Robot(params, specialise=False)."""
+    fast = request.getfixturevalue(arm)
+    slow = Robot(fast.params, specialise=False)
+    assert fast.specialise and not slow.specialise
+    for N in (None, 6):
+        shape = (fast.n,) if N is None else (N, fast.n)
+        q = rng.uniform(fast.lower, fast.upper, shape)
+        qd, qdd = rng.uniform(-3, 3, shape), rng.uniform(-5, 5, shape)
+        for f in (None, rng.uniform(-20, 20, shape[:-1] + (3,)), rng.uniform(-20, 20, shape[:-1] + (6,))):
+            for method in ("newton_euler", "lagrange", "lagrange_derivatives"):
+                a = fast.inverse_dynamics(q, qd, qdd, method=method, f_ext=f)
+                _assert_close(a, slow.inverse_dynamics(q, qd, qdd, method=method, f_ext=f), method)
+            a = fast.forward_dynamics(q, qd, qdd, f_ext=f)
+            _assert_close(a, slow.forward_dynamics(q, qd, qdd, f_ext=f), "forward_dynamics")
+        for name in ("fk", "ee_position", "jacobian", "mass_matrix", "mass_matrix_derivative", "gravity",
+                     "potential_energy"):
+            a, b = getattr(fast, name)(q), getattr(slow, name)(q)
+            assert type(a) is type(b) and np.shape(a) == np.shape(b), name
+            _assert_close(a, b, name)
+        for name in ("jacobian_dot", "coriolis_matrix", "kinetic_energy", "total_energy"):
+            a, b = getattr(fast, name)(q, qd), getattr(slow, name)(q, qd)
+            assert type(a) is type(b) and np.shape(a) == np.shape(b), name
+            _assert_close(a, b, name)
+
+
+def test_results_are_fresh_writable_float_arrays(robot, ref):
+    for a in (robot.fk(ref.q), robot.jacobian(ref.q), robot.mass_matrix(ref.q), robot.gravity(ref.q),
+              robot.inverse_dynamics(ref.q, ref.qd, ref.qdd), robot.forward_dynamics(ref.q, ref.qd, ref.qdd)):
+        assert isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.writeable
+    a = robot.gravity(ref.q)
+    a[:] = 7.0
+    assert not np.any(robot.gravity(ref.q) == 7.0)
+    assert isinstance(robot.kinetic_energy(ref.q, ref.qd), float)
+
+
+def test_the_generic_parts_agree(any_robot, sample_q, rng):
+    """B by unit NE accelerations equals eq. 7.32's sum over the bodies, and K = 1/2 qd^T B qd."""
+    m = any_robot.model
+    for _ in range(20):
+        q, qd = sample_q(any_robot).tolist(), rng.uniform(-3, 3, 3)
+        B = np.array(mass_matrix_ne(m, q, SCALAR))
+        np.testing.assert_array_equal(B, B.T)
+        _assert_close(B, mass_terms(m, q, SCALAR)[0], "B")
+        _assert_close(any_robot.kinetic_energy(q, qd), 0.5 * qd @ B @ qd, "K")
+
+
+def test_equal_models_share_their_generated_kernels(robot):
+    again = Robot(robot.params)
+    assert again.kernel("forward_dynamics") is robot.kernel("forward_dynamics")
+    assert "def forward_dynamics(q, qd, tau):" in robot.kernel("forward_dynamics").source
+
+
+def test_the_folding_removes_most_of_the_work(robot):
+    """For the RRP3 arm (alphas 0 and +-pi/2) the kernels are short; a loose bound against losing the folding."""
+    bounds = {"newton_euler": 200, "forward_dynamics": 260, "gravity": 60, "mass_matrix": 100, "fk": 50}
+    for name, bound in bounds.items():
+        assert trace_kernel(robot.model, name).operation_count() <= bound, name
+
+
+# ------------------------------------------------------------- tracing: folding and sharing
+def test_folding_rules():
+    g = Graph()
+    x, y = g.var("x"), g.var("y")
+    assert x * 0.0 == 0.0 and 0.0 * x == 0.0 and x * 1.0 is x and 1.0 * x is x
+    assert x + 0.0 is x and 0.0 + x is x and x - 0.0 is x and x / 1.0 is x
+    assert (0.0 - x).op == "neg" and (-(-x)) is x and (x * -1.0).op == "neg"
+    assert (x + -y).op == "sub" and (-x + y).op == "sub" and (x - -y).op == "add"
+    assert (x * 2.0 * 3.0).args == (x, 6.0)
+    assert (x * -2.0).op == "neg" and (x * -2.0).args[0].args == (x, 2.0)
+    assert isinstance(2.0 * 3.0 + 1.0, float)
+    assert g.call("cos", 0.0) == 1.0 and g.call("sign", -2.0) == -1.0
+
+
+def test_sharing():
+    g = Graph()
+    x, y = g.var("x"), g.var("y")
+    assert x * y is y * x and x + y is y + x and x - y is not y - x
+    assert g.backend.cos(x) is g.backend.cos(x)
+    assert g.var("x") is x
+    n = len(g.nodes)
+    _ = (x * y + 1.5) * (y * x + 1.5)
+    assert len(g.nodes) == n + 2                  # x*y + 1.5 (x*y exists) and the product
+
+
+def test_a_traced_value_cannot_decide_a_branch():
+    g = Graph()
+    with pytest.raises(TypeError, match="branch"):
+        bool(g.var("x"))
+
+
+def test_numpy_scalars_defer_to_the_tracer():
+    g = Graph()
+    x = g.var("x")
+    assert isinstance(np.float64(2.0) * x, Sym) and (np.float64(2.0) * x).args == (x, 2.0)
+
+
+# ------------------------------------------------------------------------------ emission
+def _compiled(body, groups, vector=False):
+    return compile_kernel(trace("k", body, None, groups), vector)
+
+
+def test_emitted_source_is_exact_and_compiles():
+    c = 0.1 + 0.2                                   # not 0.3: repr() keeps every bit
+    fn = _compiled(lambda m, be, x: [x[0] * c + be.sin(x[1]), 1.0, x[0]], [("x", 2)])
+    assert repr(c) in fn.source
+    assert fn([2.0, 0.5]) == (2.0 * c + math.sin(0.5), 1.0, 2.0)
+    out = _compiled(lambda m, be, x: [x[0] * c + be.sin(x[1])], [("x", 2)], vector=True)(
+        [np.array([2.0, 3.0]), np.array([0.5, 0.25])])
+    np.testing.assert_array_equal(out[0], np.array([2.0, 3.0]) * c + np.sin([0.5, 0.25]))
+
+
+def test_deep_expressions_compile():
+    def body(m, be, x):
+        v = x[0]
+        for k in range(600):
+            v = x[1] * (v + float(k + 1))           # nests to the right: needs parentheses
+        return [v]
+    fn = _compiled(body, [("x", 2)])
+    v = 0.3
+    for k in range(600):
+        v = 0.999 * (v + float(k + 1))
+    assert fn([0.3, 0.999])[0] == v
+
+
+def test_positive_guard_only_for_one_state():
+    def body(m, be, a, b):
+        A = [[a[0], a[1]], [a[1], a[2]]]
+        return solve_spd_ldl(A, b, be)
+    groups = [("a", 3), ("b", 2)]
+    one, many = _compiled(body, groups), _compiled(body, groups, vector=True)
+    np.testing.assert_allclose(one([4.0, 1.0, 3.0], [1.0, 2.0]), np.linalg.solve([[4, 1], [1, 3]], [1, 2]), rtol=1e-15)
+    with pytest.raises(ValueError, match="not positive definite"):
+        one([1.0, 2.0, 1.0], [1.0, 1.0])
+    assert "raise" in one.source and "raise" not in many.source
+    x = many([np.array([4.0]), np.array([1.0]), np.array([3.0])], [np.array([1.0]), np.array([2.0])])
+    np.testing.assert_allclose(np.ravel(x), np.linalg.solve([[4, 1], [1, 3]], [1, 2]), rtol=1e-15)
+
+
+def test_vector_source_frees_arrays_early(generic_robot):
+    src = emit(trace_kernel(generic_robot.model, "forward_dynamics"), vector=True)
+    assert "\n    del " in src and "raise" not in src
+
+
+def test_unknown_wrench_variant(robot):
+    with pytest.raises(ValueError, match="no wrench"):
+        trace_kernel(robot.model, "mass_matrix", 3)
+    with pytest.raises(ValueError, match="no wrench"):
+        reference(robot.model, "forward_dynamics", 4)
+
+
+# ------------------------------------------------------------------------------ the CLI
+def test_main_prints_the_generated_source(capsys):
+    assert main(["gravity", "forward_dynamics/f3"]) == 0
+    out = capsys.readouterr().out
+    assert "def gravity(q):" in out and "def forward_dynamics_f3(q, qd, tau, f):" in out
+    compile(out, "<printed>", "exec")
+    assert main(["--vector"]) == 0
+    out = capsys.readouterr().out
+    assert all(f"def {name}(" in out for name in KERNELS) and "def newton_euler_f6(" in out
+    assert main(["nonsense"]) == 2
+
+
+def test_python_m_codegen_runs_cleanly():
+    r = subprocess.run([sys.executable, "-W", "error", "-m", "rrp3_description.codegen", "newton_euler"],
+                       capture_output=True, text=True, check=True)
+    assert "def newton_euler(q, qd, qdd):" in r.stdout and not r.stderr
+
+
+def test_a_robot_pickles_and_copies_without_its_compiled_kernels(robot, ref):
+    import copy
+    import pickle
+    tau = robot.inverse_dynamics(ref.q, ref.qd, ref.qdd)
+    for other in (pickle.loads(pickle.dumps(robot)), copy.deepcopy(robot)):
+        np.testing.assert_array_equal(other.inverse_dynamics(ref.q, ref.qd, ref.qdd), tau)
+
+
+def test_one_state_with_many_velocities_broadcasts(motor_robot, sample_q, rng):
+    q, QD = sample_q(motor_robot), rng.uniform(-3, 3, (5, 3))
+    C, K = motor_robot.coriolis_matrix(q, QD), motor_robot.kinetic_energy(q, QD)
+    assert C.shape == (5, 3, 3) and K.shape == (5,)
+    for i in range(5):
+        np.testing.assert_allclose(C[i], motor_robot.coriolis_matrix(q, QD[i]), rtol=0, atol=1e-13)
+        assert K[i] == pytest.approx(motor_robot.kinetic_energy(q, QD[i]), abs=1e-13)
+    with pytest.raises(ValueError, match="same shape"):
+        motor_robot.coriolis_matrix(sample_q(motor_robot, 4), QD)
