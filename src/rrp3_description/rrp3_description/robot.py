@@ -250,7 +250,8 @@ class Robot:
 
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, q: Any) -> np.ndarray:
-        """B(q), n x n, symmetric positive definite (Siciliano eq. 7.32, with rotors); vectorised."""
+        """B(q), n x n, symmetric positive definite (Siciliano eq. 7.32, with rotors; computed column by
+        column as NE forces for unit accelerations); vectorised."""
         a = _asarray(q, dtype=float)
         if a.shape == self._state:
             return _array(self._one["mass_matrix"](a.tolist())).reshape(self.n, self.n)

@@ -70,7 +70,7 @@ def _ros_value(v) -> str:
     if isinstance(v, (list, tuple, np.ndarray)):
         return '[' + ','.join(_ros_value(x) for x in v) + ']'
     if isinstance(v, float):
-        return repr(v)
+        return repr(float(v))          # np.float64's repr is 'np.float64(...)'
     return str(v)
 
 

@@ -43,22 +43,25 @@ def test_pd_gravity_converges_to_q_desired(ros):
 
 
 def test_inverse_dynamics_tracks_a_quintic_in_lockstep(ros):
+    from rrp3_controllers.trajectory import Quintic
+    q0, goal = np.array([0.0, -0.15, 0.0]), np.array([1.0, -0.25, 0.8])
     probe = ros.probe()
     states = probe.listen('/controller/state', ControllerState)
-    ros.start('simulator', 'simulator', params={'mode': 'lockstep',
-                                                'initial_positions': [0.0, -0.15, 0.0]})
+    ros.start('simulator', 'simulator', params={'mode': 'lockstep', 'initial_positions': q0})
     ros.start('controller', 'controller', params={
-        'controller': 'joint_inverse_dynamics', 'q_desired': [1.0, -0.25, 0.8],
-        'trajectory_duration': 2.0})
+        'controller': 'joint_inverse_dynamics', 'q_desired': goal, 'trajectory_duration': 2.0})
     probe.wait_for(lambda: states and stamp_s(states[-1]) >= 2.5, 60, '2.5 s of sim time')
-    err = np.array([s.error for s in states])
-    ref = np.array([s.reference for s in states])
-    # It really moved along the trajectory, from (near) the start to the goal ...
-    # (the first states may reach the probe after discovery: the quintic's
-    # first 0.1 s move it less than 1e-3)
-    assert ref[0, 0] < 1e-3 and ref[-1, 0] == pytest.approx(1.0, abs=1e-12)
-    assert stamp_s(states[0]) < 0.1
-    # ... and tracked it throughout.
+    with probe.lock:
+        got = list(states)
+    t = np.array([stamp_s(s) for s in got])
+    err = np.array([s.error for s in got])
+    ref = np.array([s.reference for s in got])
+    # The probe may join a little after the start; it must see most of the move.
+    assert t[0] < 0.5 and t[-1] >= 2.5
+    # The reference is the rest-to-rest quintic from q0 (the first state, t = 0) ...
+    quintic = Quintic(q0, goal, 0.0, 2.0)
+    np.testing.assert_allclose(ref, [quintic(ti)[0] for ti in t], atol=1e-12)
+    # ... and the arm tracked it throughout.
     assert np.max(np.abs(err)) < 1e-3, np.max(np.abs(err), axis=0)
 
 
