@@ -201,14 +201,16 @@ def plant_alone(robot, steps: int, repeats: int) -> dict:
         res[integ] = statistics.median(runs)
         rows.append([integ, steps, f'{res[integ]:,.0f}', fmt(1e6 / res[integ]),
                      f'{res[integ] * STEP_NS * 1e-9:,.1f}'])
-    # the plant's acceleration() alone (one forward_dynamics + wall check)
-    p = Plant(robot, STEP_NS, 'rk4', None, q0)
-    t_acc = time_call(lambda: p.acceleration(p.q, p.qd, tau), 5, 0.05)
+    # one forward dynamics as the plant's step calls it: the robot's one-state
+    # kernel on lists of floats (no array conversions)
+    fd = robot.kernel('forward_dynamics')
+    ql, qdl, taul = q0.tolist(), [0.1, 0.2, 0.3], tau.tolist()
+    t_acc = time_call(lambda: fd(ql, qdl, taul), 5, 0.05)
     res['acc_us'] = t_acc * 1e6
     table(['integrator', 'steps', 'steps/s', 'us/step', 'x real time'], rows,
           title='(a) Plant alone at 1 kHz (no wall, constant effort; median of '
                 f'{repeats} runs)')
-    print(f'    one plant.acceleration() (forward dynamics) = {t_acc * 1e6:.1f} us; RK4 makes 4 '
+    print(f'    one forward dynamics (robot.kernel, on floats) = {t_acc * 1e6:.1f} us; RK4 makes 4 '
           f'per step = {4 * t_acc * 1e6:.1f} us of the {1e6 / res["rk4"]:.1f} us RK4 step')
     print()
     return res

@@ -113,6 +113,34 @@ def jacobian_dot(m: Model, be: Backend, q: Comps, qd: Comps) -> list:
     return _jacobian_flat(m.n, Pd, Ad)
 
 
+def ee_velocity(m: Model, be: Backend, q: Comps, qd: Comps) -> list:
+    """End-effector position p and linear velocity J_P(q) qd: 6 components."""
+    F = frames_flat(m, q, be)
+    point = F[-1][9:12]
+    P, _ = jacobian_columns(m, F, point)
+    return list(point) + [_dot([P[j][i] for j in range(m.n)], qd) for i in range(3)]
+
+
+def task_kinematics(m: Model, be: Backend, q: Comps, qd: Comps) -> list:
+    """What a position-space control law needs, in one pass over the chain:
+    p (3), the 3 x n position Jacobian J_P (row-major) and Jdot_P(q, qd) qd (3)."""
+    F = frames_flat(m, q, be)
+    point = F[-1][9:12]
+    P, A = jacobian_columns(m, F, point)
+    Pd, _ = jacobian_dot_columns(m, P, A, qd)
+    out = list(point)
+    for i in range(3):
+        out.extend(P[j][i] for j in range(m.n))
+    return out + [_dot([Pd[j][i] for j in range(m.n)], qd) for i in range(3)]
+
+
+def _dot(a: Sequence[Any], b: Comps) -> Any:
+    v = a[0] * b[0]
+    for x, y in zip(a[1:], b[1:]):
+        v = v + x * y
+    return v
+
+
 # --------------------------------------------------------------- dynamics
 def mass_matrix(m: Model, be: Backend, q: Comps) -> list:
     """B(q) by unit accelerations of NE (the same B as eq. 7.32, fewer operations)."""
@@ -213,6 +241,8 @@ KERNELS: dict[str, Kernel] = {
     "ee_position": Kernel(ee_position, ("q",), lambda n: (3,)),
     "jacobian": Kernel(jacobian, ("q",), lambda n: (6, n)),
     "jacobian_dot": Kernel(jacobian_dot, ("q", "qd"), lambda n: (6, n)),
+    "ee_velocity": Kernel(ee_velocity, ("q", "qd"), lambda n: (6,)),
+    "task_kinematics": Kernel(task_kinematics, ("q", "qd"), lambda n: (3 * n + 6,)),
     "mass_matrix": Kernel(mass_matrix, ("q",), lambda n: (n, n)),
     "mass_matrix_derivative": Kernel(mass_matrix_derivative, ("q",), lambda n: (n, n, n)),
     "coriolis_matrix": Kernel(coriolis_matrix, ("q", "qd"), lambda n: (n, n)),

@@ -91,6 +91,20 @@ def test_robot_equals_its_generic_reference(request, arm, rng):
             _assert_close(a, b, name)
 
 
+@pytest.mark.parametrize("arm", ARMS)
+def test_composite_kernels_equal_the_public_api(request, arm, rng):
+    """ee_velocity and task_kinematics (what the plant and the task-space laws
+    run) against ee_position, jacobian and jacobian_dot."""
+    robot = request.getfixturevalue(arm)
+    n = robot.n
+    ev, tk = robot.kernel("ee_velocity"), robot.kernel("task_kinematics")
+    for _ in range(20):
+        q, qd = rng.uniform(robot.lower, robot.upper), rng.uniform(-3, 3, n)
+        p, J, Jd = robot.ee_position(q), robot.jacobian(q)[:3], robot.jacobian_dot(q, qd)[:3]
+        _assert_close(ev(q.tolist(), qd.tolist()), np.concatenate([p, J @ qd]), "ee_velocity")
+        _assert_close(tk(q.tolist(), qd.tolist()), np.concatenate([p, J.ravel(), Jd @ qd]), "task_kinematics")
+
+
 def test_results_are_fresh_writable_float_arrays(robot, ref):
     for a in (robot.fk(ref.q), robot.jacobian(ref.q), robot.mass_matrix(ref.q), robot.gravity(ref.q),
               robot.inverse_dynamics(ref.q, ref.qd, ref.qdd), robot.forward_dynamics(ref.q, ref.qd, ref.qdd)):

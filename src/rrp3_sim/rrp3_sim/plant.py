@@ -84,6 +84,11 @@ class Plant:
             raise PlantError(
                 f'initial_positions[{i}] = {q0[i]} is outside the limits of '
                 f'{robot.joint_names[i]} [{self._lo[i]}, {self._hi[i]}]')
+        self._n = n
+        self._lo_list, self._hi_list, self._limit_list = self._lo.tolist(), self._hi.tolist(), self._limit.tolist()
+        self._fd = robot.kernel('forward_dynamics')
+        self._fd_f = robot.kernel('forward_dynamics', 3)
+        self._ee_velocity = robot.kernel('ee_velocity')
         self.q = q0.copy()
         self.qd = qd0.copy()
         self.k = 0
@@ -92,23 +97,31 @@ class Plant:
         self._update_contact()
 
     # -- the model -------------------------------------------------------
+    # The step runs on Python floats (lists of components) and the robot's
+    # one-state kernels: for 3 joints a float operation is ~20x cheaper than
+    # a numpy call on a (3,) array. The public methods take and return arrays.
     def saturate(self, tau) -> np.ndarray:
         """Clip each effort to the robot's effort limit [N m | N]."""
         return np.clip(tau, -self._limit, self._limit)
 
     def wall_force(self, q: np.ndarray, qd: np.ndarray) -> Optional[np.ndarray]:
         """The wall's force on the end-effector at (q, q'), or None without contact."""
-        if self.wall is None:
-            return None
-        p = self.robot.ee_position(q)
-        if self.wall.penetration(p) <= 0.0:
-            return None
-        v = self.robot.jacobian(q)[:3] @ qd
-        return self.wall.force(p, v)
+        f = self._wall_force(list(map(float, q)), list(map(float, qd)))
+        return None if f is None else np.array(f)
 
     def acceleration(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """q'' of the model above, for an already saturated tau."""
-        return self.robot.forward_dynamics(q, qd, tau, f_ext=self.wall_force(q, qd))
+        return np.array(self._acc(list(map(float, q)), list(map(float, qd)), list(map(float, tau))))
+
+    def _wall_force(self, q: list, qd: list) -> Optional[tuple]:
+        if self.wall is None:
+            return None
+        pv = self._ee_velocity(q, qd)           # p (3), J_P qd (3)
+        return self.wall.force_components(pv[:3], pv[3:])
+
+    def _acc(self, q: list, qd: list, u: list) -> tuple:
+        f = self._wall_force(q, qd)
+        return self._fd(q, qd, u) if f is None else self._fd_f(q, qd, u, list(f))
 
     # -- stepping --------------------------------------------------------
     def step(self, tau) -> None:
@@ -117,35 +130,43 @@ class Plant:
         Raises PlantDiverged, keeping the last finite state, if the result is
         not finite.
         """
-        u = self.saturate(np.asarray(tau, dtype=float))
-        q, qd, h = self.q, self.qd, self.h
-        acc = self.acceleration
+        lim = self._limit_list
+        u = [min(max(float(t), -m), m) if t == t else math.nan for t, m in zip(tau, lim, strict=True)]
+        q, qd, h = self.q.tolist(), self.qd.tolist(), self.h
+        acc, r = self._acc, range(self._n)
         if self.integrator == 'rk4':
+            hh = 0.5 * h
             a1 = acc(q, qd, u)
-            q2, v2 = q + 0.5 * h * qd, qd + 0.5 * h * a1
+            q2 = [q[i] + hh * qd[i] for i in r]
+            v2 = [qd[i] + hh * a1[i] for i in r]
             a2 = acc(q2, v2, u)
-            q3, v3 = q + 0.5 * h * v2, qd + 0.5 * h * a2
+            q3 = [q[i] + hh * v2[i] for i in r]
+            v3 = [qd[i] + hh * a2[i] for i in r]
             a3 = acc(q3, v3, u)
-            q4, v4 = q + h * v3, qd + h * a3
+            q4 = [q[i] + h * v3[i] for i in r]
+            v4 = [qd[i] + h * a3[i] for i in r]
             a4 = acc(q4, v4, u)
-            qn = q + (h / 6.0) * (qd + 2.0 * v2 + 2.0 * v3 + v4)
-            vn = qd + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+            h6 = h / 6.0
+            qn = [q[i] + h6 * (qd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]) for i in r]
+            vn = [qd[i] + h6 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]) for i in r]
         else:
-            vn = qd + h * acc(q, qd, u)
-            qn = q + h * vn
-        if not (np.all(np.isfinite(qn)) and np.all(np.isfinite(vn))):
+            a = acc(q, qd, u)
+            vn = [qd[i] + h * a[i] for i in r]
+            qn = [q[i] + h * vn[i] for i in r]
+        if not all(map(math.isfinite, qn + vn)):
             raise PlantDiverged(
                 f'non-finite state after step {self.k + 1} (t = {(self.k + 1) * h:.6f} s) '
-                f'from q = {q.tolist()}, qd = {qd.tolist()}, effort = {u.tolist()}')
+                f'from q = {q}, qd = {qd}, effort = {u}')
         self._stop(qn, vn)
-        self.q, self.qd = qn, vn
-        self.effort = u
+        self.q, self.qd = np.array(qn), np.array(vn)
+        self.effort = np.array(u)
         self.k += 1
-        self._update_contact()
+        f = self._wall_force(qn, vn)
+        self.contact_force = np.zeros(3) if f is None else np.array(f)
 
-    def _stop(self, q: np.ndarray, qd: np.ndarray) -> None:
+    def _stop(self, q: list, qd: list) -> None:
         """Inelastic joint stops, in place: project q onto the limits."""
-        lo, hi = self._lo, self._hi
+        lo, hi = self._lo_list, self._hi_list
         for i in range(len(q)):
             if q[i] < lo[i]:
                 q[i] = lo[i]

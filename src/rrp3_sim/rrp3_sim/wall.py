@@ -73,6 +73,11 @@ class Wall:
 
         p, v: end-effector position [m] and linear velocity [m/s], base frame.
         """
+        f = self.force_components(p, v)
+        return None if f is None else np.array(f)
+
+    def force_components(self, p, v) -> tuple[float, float, float] | None:
+        """:meth:`force` as a tuple of 3 floats (p, v: any 3 numbers), or None."""
         delta = self.penetration(p)
         if delta <= 0.0:
             return None
@@ -81,4 +86,4 @@ class Wall:
         mag = self.stiffness * delta - self.damping * vn
         if mag <= 0.0:
             return None
-        return np.array((mag * n[0], mag * n[1], mag * n[2]))
+        return (mag * n[0], mag * n[1], mag * n[2])

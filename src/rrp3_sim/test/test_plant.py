@@ -88,10 +88,12 @@ def test_contact_at_rest_matches_stiffness_times_penetration(robot):
 
 
 def test_divergence_keeps_the_last_finite_state(robot):
-    plant = Plant(robot, q0=[0.0, -0.15, 0.0])
+    nan_robot = _NanRobot(robot)
+    plant = Plant(nan_robot, q0=[0.0, -0.15, 0.0])
     plant.step(np.zeros(3))
     q, qd = plant.q.copy(), plant.qd.copy()
-    plant.robot = _NanRobot(robot)
+    assert np.all(np.isfinite(q)) and plant.k == 1
+    nan_robot.diverge = True
     with pytest.raises(PlantDiverged, match='non-finite state after step 2'):
         plant.step(np.zeros(3))
     assert np.array_equal(plant.q, q) and np.array_equal(plant.qd, qd)
@@ -99,14 +101,20 @@ def test_divergence_keeps_the_last_finite_state(robot):
 
 
 class _NanRobot:
+    """The robot, whose forward dynamics turns NaN once ``diverge`` is set."""
+
     def __init__(self, robot):
         self._r = robot
+        self.diverge = False
 
     def __getattr__(self, name):
         return getattr(self._r, name)
 
-    def forward_dynamics(self, *a, **k):
-        return np.full(3, np.nan)
+    def kernel(self, name, *args):
+        fn = self._r.kernel(name, *args)
+        if name != 'forward_dynamics':
+            return fn
+        return lambda *groups: (math.nan,) * 3 if self.diverge else fn(*groups)
 
 
 def test_same_inputs_give_bit_identical_runs(robot):

@@ -23,12 +23,6 @@ from .. import validation as v
 from ..trajectory import Constant
 from .base import TASK, ControlLaw
 
-try:        # one pass over the DH chain for p, J_P and Jdot_P qd (the fast path)
-    from rrp3_description.batch import SCALAR as _SCALAR
-    from rrp3_description.chain import frames_flat, jacobian_columns, jacobian_dot_columns
-except ImportError:     # pragma: no cover - the public API below gives the same numbers
-    frames_flat = None
-
 #: Manipulability w = |det J_P| below which the inverse is damped (Nakamura &
 #: Hanafusa's variable damping, Siciliano sec. 3.7.3): lambda^2 = LAMBDA_MAX^2
 #: (1 - w / W_DLS)^2. At the nominal pose w = 0.094; w < W_DLS only within
@@ -45,36 +39,19 @@ def task_kinematics(robot, q: np.ndarray, qd: np.ndarray):
     [m/rad | 1] and the bias acceleration Jdot_P(q, qd) qd [m/s^2], base frame.
 
     Same numbers as robot.ee_position, robot.jacobian(q)[:3] and
-    robot.jacobian_dot(q, qd)[:3] @ qd (checked by the tests), in one pass.
+    robot.jacobian_dot(q, qd)[:3] @ qd (checked by the tests), in one pass:
+    the robot's ``task_kinematics`` kernel.
     """
-    if frames_flat is None:     # pragma: no cover
-        J = robot.jacobian(q)[:3]
-        return robot.ee_position(q), J, robot.jacobian_dot(q, qd)[:3] @ qd
-    m = robot.model
-    qs = q.tolist()
-    qds = qd.tolist()
-    F = frames_flat(m, qs, _SCALAR)
-    point = F[-1][9:12]
-    P, A = jacobian_columns(m, F, point)
-    Pd, _ = jacobian_dot_columns(m, P, A, qds)
-    bx = by = bz = 0.0
-    for j, w in enumerate(qds):
-        c = Pd[j]
-        bx += c[0] * w
-        by += c[1] * w
-        bz += c[2] * w
-    J = np.array(P).T
-    return np.array(point), J, np.array((bx, by, bz))
+    n = robot.n
+    k = robot.kernel('task_kinematics')(q.tolist(), qd.tolist())
+    return np.array(k[:3]), np.array(k[3:3 + 3 * n]).reshape(3, n), np.array(k[3 + 3 * n:])
 
 
 def position_jacobian(robot, q: np.ndarray):
     """(p, J_P): end-effector position [m] and the 3x3 position Jacobian."""
-    if frames_flat is None:     # pragma: no cover
-        return robot.ee_position(q), robot.jacobian(q)[:3]
-    F = frames_flat(robot.model, q.tolist(), _SCALAR)
-    point = F[-1][9:12]
-    P, _ = jacobian_columns(robot.model, F, point)
-    return np.array(point), np.array(P).T
+    n = robot.n
+    k = robot.kernel('task_kinematics')(q.tolist(), [0.0] * n)
+    return np.array(k[:3]), np.array(k[3:3 + 3 * n]).reshape(3, n)
 
 
 def robust_solve(J: np.ndarray, v: np.ndarray) -> np.ndarray:
