@@ -21,6 +21,7 @@ warning that names it and the reason.
 """
 from __future__ import annotations
 
+import array
 import math
 import sys
 import time
@@ -152,8 +153,13 @@ class ControllerNode:
                                       self._on_position_reference, qos)
         self.node.create_subscription(WrenchStamped, itf.FORCE_REFERENCE,
                                       self._on_wrench_reference, qos)
-        self._Float64MultiArray, self._Dim = Float64MultiArray, MultiArrayDimension
-        self._ControllerState = ControllerState
+        # One message of each kind, filled and published per joint state
+        # (publish() serialises at once, so reuse is safe; it saves building
+        # the nested messages every step). float64[] fields take array('d') as is.
+        self._cmd = Float64MultiArray()
+        self._cmd_dim = MultiArrayDimension()
+        self._cmd.layout.dim = [self._cmd_dim]
+        self._state_msg = ControllerState()
         self.index: Optional[list[int]] = None     # joint order of incoming JointStates
         self.t_last: Optional[float] = None
         self.q_last: Optional[np.ndarray] = None
@@ -349,26 +355,30 @@ class ControllerNode:
             self._throttled('nan', f'{self.law.name} produced a non-finite effort at t = {t:.4f} s '
                             f'(q = {q.tolist()}); not sent', 'error')
             return
-        cmd = self._Float64MultiArray()
-        cmd.layout.dim = [self._Dim(label=itf.make_tag(itf.stamp_to_ns(stamp.sec, stamp.nanosec)),
-                                    size=self.n, stride=self.n)]
-        cmd.data = u.tolist()
+        cmd, dim = self._cmd, self._cmd_dim
+        dim.label = itf.make_tag(itf.stamp_to_ns(stamp.sec, stamp.nanosec))
+        dim.size = dim.stride = self.n
+        effort = array.array('d', u.tolist())
+        cmd.data = effort
         self.pub_cmd.publish(cmd)
         self.answered += 1
-        st = self._ControllerState()
+        st = self._state_msg
         st.header.stamp = stamp
         st.header.frame_id = '' if self.law.space == JOINT else itf.BASE_FRAME
         st.controller = self.law.name
         st.space = st.SPACE_JOINT if self.law.space == JOINT else st.SPACE_TASK
-        st.reference = np.asarray(out.reference, dtype=float).tolist()
-        st.measurement = np.asarray(out.measurement, dtype=float).tolist()
-        st.error = np.asarray(out.error, dtype=float).tolist()
-        st.effort = cmd.data
-        if out.force_desired is not None:
-            st.force_valid = True
+        st.reference = array.array('d', np.asarray(out.reference, dtype=float).tolist())
+        st.measurement = array.array('d', np.asarray(out.measurement, dtype=float).tolist())
+        st.error = array.array('d', np.asarray(out.error, dtype=float).tolist())
+        st.effort = effort
+        st.force_valid = out.force_desired is not None
+        if st.force_valid:
             fd, fm = out.force_desired, out.force_measured
             st.force_desired.x, st.force_desired.y, st.force_desired.z = map(float, fd)
             st.force_measured.x, st.force_measured.y, st.force_measured.z = map(float, fm)
+        else:
+            st.force_desired.x = st.force_desired.y = st.force_desired.z = 0.0
+            st.force_measured.x = st.force_measured.y = st.force_measured.z = 0.0
         self.pub_state.publish(st)
 
     def close(self) -> None:

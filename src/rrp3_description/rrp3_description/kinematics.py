@@ -4,6 +4,8 @@ derivatives (Siciliano et al., ch. 2-3).
 Every function takes the precomputed :class:`~.model.Model`.  ``fk``,
 ``frames``, ``ee_position`` and ``jacobian`` accept q of shape (n,) or (N, n)
 (vectorised, returning a leading N axis); the others take one state.
+These are the generic kernels of :mod:`.kernels` (the Robot runs their
+generated, specialised form) plus the ZYZ representation.
 Units: m, rad; twists [linear m/s; angular rad/s] in base_link.
 """
 from __future__ import annotations
@@ -14,7 +16,8 @@ from typing import Any
 import numpy as np
 
 from .batch import SCALAR, backend_for, pack, split
-from .chain import frames_flat, jacobian_columns, jacobian_dot_columns
+from . import kernels
+from .chain import frames_flat
 from .errors import RepresentationSingularityError
 from .model import Model
 
@@ -38,23 +41,13 @@ def frames(m: Model, q: Any) -> list[np.ndarray]:
 def fk(m: Model, q: Any) -> np.ndarray:
     """T_be(q), base_link -> end-effector (report eq. 3); (4,4) or (N,4,4)."""
     qs, batch = split(q, m.n)
-    return _homogeneous(frames_flat(m, qs, backend_for(batch))[-1], batch)
+    return pack(kernels.fk(m, backend_for(batch), qs), (4, 4), batch)
 
 
 def ee_position(m: Model, q: Any) -> np.ndarray:
     """End-effector position in base_link, m; (3,) or (N,3)."""
     qs, batch = split(q, m.n)
-    T = frames_flat(m, qs, backend_for(batch))[-1]
-    return pack(T[9:12], (3,), batch)
-
-
-def _jacobian_flat(n: int, P: list, A: list) -> list:
-    flat = []
-    for i in range(3):
-        flat.extend(P[j][i] for j in range(n))
-    for i in range(3):
-        flat.extend(0.0 if A[j] is None else A[j][i] for j in range(n))
-    return flat
+    return pack(kernels.ee_position(m, backend_for(batch), qs), (3,), batch)
 
 
 def jacobian(m: Model, q: Any) -> np.ndarray:
@@ -64,9 +57,7 @@ def jacobian(m: Model, q: Any) -> np.ndarray:
     omega_e = J[3:] qd (rad/s).  Shape (6,n) or (N,6,n).
     """
     qs, batch = split(q, m.n)
-    F = frames_flat(m, qs, backend_for(batch))
-    P, A = jacobian_columns(m, F, F[-1][9:12])
-    return pack(_jacobian_flat(m.n, P, A), (6, m.n), batch)
+    return pack(kernels.jacobian(m, backend_for(batch), qs), (6, m.n), batch)
 
 
 def jacobian_dot(m: Model, q: Any, qd: Any) -> np.ndarray:
@@ -76,10 +67,7 @@ def jacobian_dot(m: Model, q: Any, qd: Any) -> np.ndarray:
     """
     qs, _ = split(q, m.n)
     qds, _ = split(qd, m.n, "qd")
-    F = frames_flat(m, qs, SCALAR)
-    P, A = jacobian_columns(m, F, F[-1][9:12])
-    Pd, Ad = jacobian_dot_columns(m, P, A, qds)
-    return pack(_jacobian_flat(m.n, Pd, Ad), (6, m.n), None)
+    return pack(kernels.jacobian_dot(m, SCALAR, qs, qds), (6, m.n), None)
 
 
 def zyz(R: np.ndarray) -> np.ndarray:

@@ -8,14 +8,22 @@ from ..trajectory import Constant
 from .base import JOINT, ControlLaw, LawOutput, Measurement
 
 
-def _initial_reference(q_desired, reference):
-    """The reference a joint law starts with: the given one, else Constant(q_desired)."""
-    if reference is None and q_desired is not None:
-        return Constant(v.vector('q_desired', q_desired, 3))
-    return reference
+class _JointGainsLaw(ControlLaw):
+    """A joint-space law with per-joint gains kp, kd and a q_desired set-point
+    (the reference it starts with when none is given)."""
+
+    space = JOINT
+    parameters = ('kp', 'kd', 'q_desired')
+
+    def __init__(self, robot, kp, kd, q_desired=None, reference=None) -> None:
+        if reference is None and q_desired is not None:
+            reference = Constant(v.vector('q_desired', q_desired, 3))
+        super().__init__(robot, reference)
+        self.kp = v.gains('kp', kp)
+        self.kd = v.gains('kd', kd)
 
 
-class JointPDGravity(ControlLaw):
+class JointPDGravity(_JointGainsLaw):
     """PD control with gravity compensation in joint space (report 5.1).
 
     u = g(q) + K_P q~ - K_D q',  q~ = q_d - q   (Siciliano et al. eq. 8.51)
@@ -26,13 +34,6 @@ class JointPDGravity(ControlLaw):
     """
 
     name = 'joint_pd_gravity'
-    space = JOINT
-    parameters = ('kp', 'kd', 'q_desired')
-
-    def __init__(self, robot, kp, kd, q_desired=None, reference=None) -> None:
-        super().__init__(robot, _initial_reference(q_desired, reference))
-        self.kp = v.gains('kp', kp)
-        self.kd = v.gains('kd', kd)
 
     def compute(self, m: Measurement) -> LawOutput:
         qd_ref = self.reference(m.t)[0]
@@ -41,7 +42,7 @@ class JointPDGravity(ControlLaw):
         return LawOutput(u, qd_ref, m.q, e)
 
 
-class JointInverseDynamics(ControlLaw):
+class JointInverseDynamics(_JointGainsLaw):
     """Inverse dynamics control in joint space (report 5.2).
 
     u = B(q) y + C(q, q') q' + F(q') + g(q),
@@ -53,13 +54,6 @@ class JointInverseDynamics(ControlLaw):
     """
 
     name = 'joint_inverse_dynamics'
-    space = JOINT
-    parameters = ('kp', 'kd', 'q_desired')
-
-    def __init__(self, robot, kp, kd, q_desired=None, reference=None) -> None:
-        super().__init__(robot, _initial_reference(q_desired, reference))
-        self.kp = v.gains('kp', kp)
-        self.kd = v.gains('kd', kd)
 
     def compute(self, m: Measurement) -> LawOutput:
         q_d, qd_d, qdd_d = self.reference(m.t)

@@ -13,7 +13,18 @@ from .task import (TaskSpaceLaw, clip_effort, diagonal_gains, position_jacobian,
                    task_kinematics)
 
 
-class OperationalPDGravity(TaskSpaceLaw):
+class _TaskGainsLaw(TaskSpaceLaw):
+    """A task-space law with per-axis gains kp, kd and an x_desired set-point."""
+
+    parameters = ('kp', 'kd', 'x_desired')
+
+    def __init__(self, robot, kp, kd, x_desired=None, reference=None) -> None:
+        super().__init__(robot, reference, x_desired)
+        self.kp = diagonal_gains('kp', kp)
+        self.kd = diagonal_gains('kd', kd)
+
+
+class OperationalPDGravity(_TaskGainsLaw):
     """PD control with gravity compensation in the operational space (report 5.3).
 
     u = g(q) + J_A^T(q) K_P x~ - J_A^T(q) K_D J_A(q) q',  x~ = x_d - x_e
@@ -30,12 +41,6 @@ class OperationalPDGravity(TaskSpaceLaw):
     """
 
     name = 'operational_pd_gravity'
-    parameters = ('kp', 'kd', 'x_desired')
-
-    def __init__(self, robot, kp, kd, x_desired=None, reference=None) -> None:
-        super().__init__(robot, reference, x_desired)
-        self.kp = diagonal_gains('kp', kp)
-        self.kd = diagonal_gains('kd', kd)
 
     def compute(self, m: Measurement) -> LawOutput:
         x_d = self.reference(m.t)[0]
@@ -45,7 +50,7 @@ class OperationalPDGravity(TaskSpaceLaw):
         return LawOutput(clip_effort(self.robot, u), x_d, x, e)
 
 
-class OperationalInverseDynamics(TaskSpaceLaw):
+class OperationalInverseDynamics(_TaskGainsLaw):
     """Inverse dynamics control in the operational space (report 5.4).
 
     u = B(q) y + C(q, q') q' + F(q') + g(q),
@@ -62,12 +67,6 @@ class OperationalInverseDynamics(TaskSpaceLaw):
     """
 
     name = 'operational_inverse_dynamics'
-    parameters = ('kp', 'kd', 'x_desired')
-
-    def __init__(self, robot, kp, kd, x_desired=None, reference=None) -> None:
-        super().__init__(robot, reference, x_desired)
-        self.kp = diagonal_gains('kp', kp)
-        self.kd = diagonal_gains('kd', kd)
 
     def compute(self, m: Measurement) -> LawOutput:
         x_d, xd_d, xdd_d = self.reference(m.t)
