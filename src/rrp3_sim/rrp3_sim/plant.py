@@ -93,7 +93,9 @@ class Plant:
         self.qd = qd0.copy()
         self.k = 0
         self.effort = np.zeros(n)
-        self.contact_force = np.zeros(3)
+        self._no_contact = np.zeros(3)
+        self._no_contact.flags.writeable = False    # shared by every step without contact
+        self.contact_force = self._no_contact
         self._update_contact()
 
     # -- the model -------------------------------------------------------
@@ -130,29 +132,31 @@ class Plant:
         Raises PlantDiverged, keeping the last finite state, if the result is
         not finite.
         """
-        lim = self._limit_list
-        u = [min(max(float(t), -m), m) if t == t else math.nan for t, m in zip(tau, lim, strict=True)]
+        tau = tau.tolist() if isinstance(tau, np.ndarray) else [float(t) for t in tau]
+        # clip to the effort limit; NaN passes through and is caught below
+        u = [t if t != t else (m if t > m else (-m if t < -m else t))
+             for t, m in zip(tau, self._limit_list, strict=True)]
         q, qd, h = self.q.tolist(), self.qd.tolist(), self.h
-        acc, r = self._acc, range(self._n)
+        acc = self._fd if self.wall is None else self._acc
         if self.integrator == 'rk4':
             hh = 0.5 * h
             a1 = acc(q, qd, u)
-            q2 = [q[i] + hh * qd[i] for i in r]
-            v2 = [qd[i] + hh * a1[i] for i in r]
+            q2 = [x + hh * v for x, v in zip(q, qd)]
+            v2 = [v + hh * a for v, a in zip(qd, a1)]
             a2 = acc(q2, v2, u)
-            q3 = [q[i] + hh * v2[i] for i in r]
-            v3 = [qd[i] + hh * a2[i] for i in r]
+            q3 = [x + hh * v for x, v in zip(q, v2)]
+            v3 = [v + hh * a for v, a in zip(qd, a2)]
             a3 = acc(q3, v3, u)
-            q4 = [q[i] + h * v3[i] for i in r]
-            v4 = [qd[i] + h * a3[i] for i in r]
+            q4 = [x + h * v for x, v in zip(q, v3)]
+            v4 = [v + h * a for v, a in zip(qd, a3)]
             a4 = acc(q4, v4, u)
             h6 = h / 6.0
-            qn = [q[i] + h6 * (qd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]) for i in r]
-            vn = [qd[i] + h6 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]) for i in r]
+            qn = [x + h6 * (v1 + 2.0 * (w2 + w3) + w4) for x, v1, w2, w3, w4 in zip(q, qd, v2, v3, v4)]
+            vn = [v + h6 * (b1 + 2.0 * (b2 + b3) + b4) for v, b1, b2, b3, b4 in zip(qd, a1, a2, a3, a4)]
         else:
             a = acc(q, qd, u)
-            vn = [qd[i] + h * a[i] for i in r]
-            qn = [q[i] + h * vn[i] for i in r]
+            vn = [v + h * b for v, b in zip(qd, a)]
+            qn = [x + h * v for x, v in zip(q, vn)]
         if not all(map(math.isfinite, qn + vn)):
             raise PlantDiverged(
                 f'non-finite state after step {self.k + 1} (t = {(self.k + 1) * h:.6f} s) '
@@ -162,7 +166,7 @@ class Plant:
         self.effort = np.array(u)
         self.k += 1
         f = self._wall_force(qn, vn)
-        self.contact_force = np.zeros(3) if f is None else np.array(f)
+        self.contact_force = self._no_contact if f is None else np.array(f)
 
     def _stop(self, q: list, qd: list) -> None:
         """Inelastic joint stops, in place: project q onto the limits."""
@@ -179,7 +183,7 @@ class Plant:
 
     def _update_contact(self) -> None:
         f = self.wall_force(self.q, self.qd)
-        self.contact_force = np.zeros(3) if f is None else f
+        self.contact_force = self._no_contact if f is None else f
 
     # -- reading ---------------------------------------------------------
     @property

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import validation as v
-from ..trajectory import Constant
+from ..trajectory import Constant, components
 from .base import JOINT, ControlLaw, LawOutput, Measurement
 
 
@@ -21,6 +21,10 @@ class _JointGainsLaw(ControlLaw):
         super().__init__(robot, reference)
         self.kp = v.gains('kp', kp)
         self.kd = v.gains('kd', kd)
+        # Both laws are a few float operations per joint: they run on Python
+        # floats and the robot's one-state kernels (a numpy call on a (3,)
+        # array costs as much as ~20 float operations).
+        self._kp, self._kd = self.kp.tolist(), self.kd.tolist()
 
 
 class JointPDGravity(_JointGainsLaw):
@@ -35,11 +39,17 @@ class JointPDGravity(_JointGainsLaw):
 
     name = 'joint_pd_gravity'
 
+    def __init__(self, robot, kp, kd, q_desired=None, reference=None) -> None:
+        super().__init__(robot, kp, kd, q_desired, reference)
+        self._gravity = robot.kernel('gravity')
+
     def compute(self, m: Measurement) -> LawOutput:
-        qd_ref = self.reference(m.t)[0]
-        e = qd_ref - m.q
-        u = self.robot.gravity(m.q) + self.kp * e - self.kd * m.qd
-        return LawOutput(u, qd_ref, m.q, e)
+        q_d = components(self.reference, m.t)[0]
+        q, qd, kp, kd = m.q.tolist(), m.qd.tolist(), self._kp, self._kd
+        e = [a - b for a, b in zip(q_d, q)]
+        g = self._gravity(q)
+        u = [g[i] + kp[i] * e[i] - kd[i] * qd[i] for i in range(len(q))]
+        return LawOutput(np.array(u), np.array(q_d), m.q, np.array(e))
 
 
 class JointInverseDynamics(_JointGainsLaw):
@@ -55,9 +65,14 @@ class JointInverseDynamics(_JointGainsLaw):
 
     name = 'joint_inverse_dynamics'
 
+    def __init__(self, robot, kp, kd, q_desired=None, reference=None) -> None:
+        super().__init__(robot, kp, kd, q_desired, reference)
+        self._newton_euler = robot.kernel('newton_euler')
+
     def compute(self, m: Measurement) -> LawOutput:
-        q_d, qd_d, qdd_d = self.reference(m.t)
-        e = q_d - m.q
-        y = qdd_d + self.kd * (qd_d - m.qd) + self.kp * e
-        u = self.robot.inverse_dynamics(m.q, m.qd, y)
-        return LawOutput(np.asarray(u), q_d, m.q, e)
+        q_d, qd_d, qdd_d = components(self.reference, m.t)
+        q, qd, kp, kd = m.q.tolist(), m.qd.tolist(), self._kp, self._kd
+        e = [a - b for a, b in zip(q_d, q)]
+        y = [qdd_d[i] + kd[i] * (qd_d[i] - qd[i]) + kp[i] * e[i] for i in range(len(q))]
+        u = self._newton_euler(q, qd, y)
+        return LawOutput(np.array(u), np.array(q_d), m.q, np.array(e))
