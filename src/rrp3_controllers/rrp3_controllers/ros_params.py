@@ -10,6 +10,7 @@ nothing.
 """
 from __future__ import annotations
 
+import signal
 import sys
 import textwrap
 import time
@@ -112,17 +113,29 @@ class ValidatedParameters(Generic[T]):
         return SetParametersResult(successful=True)
 
 
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt(f'signal {signum}')
+
+
 def run_node(make_node: Callable[[], object], spin: Callable[[object], None],
              args=None) -> int:
     """rclpy.init, make the node, spin it; a clean exit on Ctrl-C or SIGTERM.
 
-    An invalid parameter at start is printed with its reason and gives exit
-    status 2.
+    The signals raise KeyboardInterrupt in the spin loop while the context is
+    still up (rclpy's own handler would shut it down first), so that a node
+    with a ``flush()`` hands its last messages over to its reliable
+    subscribers (a recorder) before it goes. A second signal skips the flush.
+    ``spin`` must wake up now and then (spin_once with a timeout) for the
+    signal to be seen. An invalid parameter at start is printed with its
+    reason and gives exit status 2.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _interrupt)
     node = None
     code = 0
     try:
@@ -135,6 +148,12 @@ def run_node(make_node: Callable[[], object], spin: Callable[[object], None],
         pass
     finally:
         if node is not None:
+            try:
+                flush = getattr(node, 'flush', None)
+                if flush is not None and rclpy.ok():
+                    flush()
+            except KeyboardInterrupt:
+                pass
             close = getattr(node, 'close', None)
             if close is not None:
                 close()
@@ -142,6 +161,17 @@ def run_node(make_node: Callable[[], object], spin: Callable[[object], None],
         if rclpy.ok():
             rclpy.shutdown()
     return code
+
+
+def spin_until_shutdown(node, period_s: float = 0.1) -> None:
+    """Spin node until the context shuts down, waking every period_s at the
+    latest (so that run_node's signal handling is seen)."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    while rclpy.ok():
+        ex.spin_once(timeout_sec=period_s)
 
 
 def final_log(name: str, text: str) -> None:

@@ -120,8 +120,10 @@ def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool =
                                       f'see {out / "logs"}')
             if now - last >= 1.0:
                 last = now
-                sim_t = f'{watch.t:6.2f}' if watch.t >= 0.0 else '  ... '
-                say(f't = {sim_t} / {scenario.duration:g} s sim ({now - t0:5.1f} s wall)')
+                if watch.t >= 0.0:
+                    say(f't = {watch.t:6.2f} / {scenario.duration:g} s sim ({now - t0:5.1f} s wall)')
+                else:
+                    say(f'simulator starting, no /clock yet ({now - t0:5.1f} s wall)')
             time.sleep(0.05)
         if sim.proc.returncode != 0:
             raise ExperimentError(f'simulator exited with code {sim.proc.returncode}:\n'

@@ -37,6 +37,13 @@ from ..wall import Wall, WallError
 
 MODES = ('realtime', 'lockstep')
 SAFE_EFFORTS = ('gravity_hold', 'zero')
+#: Flushing (waiting until every reliable subscriber has acknowledged what was
+#: published): a slow subscriber, such as the recorder on a busy machine, may
+#: miss samples, which Fast DDS repairs only at its next heartbeat (~3 s by
+#: default). At the end of a run the simulator waits END_FLUSH_S at most before
+#: its writers go; after a signal, SIGNAL_FLUSH_S (a heartbeat and a margin).
+END_FLUSH_S = 10.0
+SIGNAL_FLUSH_S = 3.5
 
 SPECS = (
     ParamSpec('rate', 'Integration rate [Hz]; the step is 1/rate.', read_only=True),
@@ -310,6 +317,8 @@ class SimulatorNode:
             self._run_lockstep(executor)
         else:
             self._run_realtime(executor)
+        if not self.diverged:
+            self.flush(END_FLUSH_S)      # the run ended: a lagging recorder gets its tail
 
     def _ended(self) -> bool:
         end = self.params.settings.end_time
@@ -365,8 +374,6 @@ class SimulatorNode:
                 next_t = time.perf_counter_ns()   # far behind (e.g. suspended): do not race
         if self.diverged:
             self._hold_after_divergence(executor)
-        elif rclpy.ok():
-            self.flush()
 
     def _wait_answer(self, executor, timeout_s: float, republish_s: Optional[float]) -> bool:
         """Spin until the awaited answer arrives or timeout_s (wall) passes."""
@@ -430,11 +437,16 @@ class SimulatorNode:
         if self.diverged:
             self._hold_after_divergence(executor)
 
-    def flush(self, timeout_s: float = 5.0) -> None:
-        """Wait until every reliable subscriber acknowledged what was published."""
+    def flush(self, timeout_s: float = SIGNAL_FLUSH_S) -> None:
+        """Wait (timeout_s at most) until every reliable subscriber acknowledged
+        what was published: a lagging recorder gets the last steps before the
+        writers go. run() calls it at the end of a run (END_FLUSH_S), run_node
+        after a signal (the default: a subscriber that vanished must not hold
+        Ctrl-C up)."""
         from rclpy.duration import Duration
+        end = time.monotonic() + timeout_s
         for pub in (self.pub_js, self.pub_wrench, self.pub_pose, self.pub_clock):
-            pub.wait_for_all_acked(Duration(seconds=timeout_s))
+            pub.wait_for_all_acked(Duration(seconds=max(end - time.monotonic(), 0.0)))
 
     def close(self) -> None:
         s = self.params.settings

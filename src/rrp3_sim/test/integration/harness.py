@@ -55,9 +55,11 @@ class Ros:
         return self._probe
 
     def close(self) -> None:
+        # The children first: the probe still acknowledges what they flush
+        # on their way out (a reader that just vanished would keep them waiting).
+        self.group.stop_all()
         if self._probe is not None:
             self._probe.close()
-        self.group.stop_all()
         self.lease and self.lease.release()
 
     def logs(self) -> str:

@@ -1,6 +1,7 @@
 """The experiment runner end to end: real processes, real bags, read back twice."""
 import json
 import os
+import re
 import signal
 import subprocess
 import time
@@ -64,7 +65,9 @@ def test_scenario_end_to_end_bag_read_by_rosbags_and_mcap(ros, tmp_path):
     out = tmp_path / 'run'
     r = run_experiment(ros, short_scenario(tmp_path), out)
     assert r.returncode == 0, r.stdout + r.stderr
-    assert '[experiment] t =' in r.stdout            # progress while it ran
+    # progress once a second while it ran (sim time, or that the simulator is still starting)
+    assert re.search(r'^\[experiment\] (t = +[\d.]+ / 1.5 s sim|simulator starting, no /clock yet) '
+                     r'\( *[\d.]+ s wall\)$', r.stdout, re.M), r.stdout
     stats = json.loads((out / 'recorder_stats.json').read_text())
     assert stats['lost'] == 0
     assert stats['received'] == {k: v + stats['duplicates_skipped'][k] for k, v in stats['written'].items()}
