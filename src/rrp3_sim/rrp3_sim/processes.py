@@ -63,13 +63,18 @@ def lease_domain(candidates: Iterable[int] = DOMAIN_RANGE) -> DomainLease:
 
 def isolated_env(base: Optional[dict] = None) -> tuple[dict, Optional[DomainLease]]:
     """An environment for a run: the caller's ROS_DOMAIN_ID and discovery range
-    if set, else a leased free domain and localhost-only discovery."""
+    if set, else a leased free domain and localhost-only discovery; the
+    packaged Fast DDS profile (config/fastdds.xml: 50 ms heartbeats) unless
+    the caller names one."""
     env = dict(os.environ if base is None else base)
     lease = None
     if not env.get('ROS_DOMAIN_ID'):
         lease = lease_domain()
         env['ROS_DOMAIN_ID'] = str(lease.domain_id)
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    if not env.get('FASTRTPS_DEFAULT_PROFILES_FILE') and not env.get('FASTDDS_DEFAULT_PROFILES_FILE'):
+        from rrp3_description.resources import share_file
+        env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(share_file('rrp3_sim', 'config', 'fastdds.xml'))
     env.setdefault('PYTHONUNBUFFERED', '1')
     env.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
     return env, lease
