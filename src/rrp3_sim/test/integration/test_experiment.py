@@ -124,11 +124,14 @@ def test_sigint_mid_run_leaves_a_readable_bag_and_no_orphans(ros, tmp_path):
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True)
     try:
-        # Wait until it is well into the run (the bag is growing).
+        # Wait until it is well into the run: stepping (discovery can take a
+        # few seconds on a busy machine), then one more second.
+        sim_log = out / 'logs' / 'simulator.log'
         end = time.monotonic() + 60
-        while time.monotonic() < end and not (out / 'bag').exists():
+        while time.monotonic() < end and proc.poll() is None and not (
+                sim_log.exists() and 'stepping' in sim_log.read_text(errors='replace')):
             time.sleep(0.1)
-        time.sleep(3.0)
+        time.sleep(1.0)
         assert proc.poll() is None
         os.killpg(proc.pid, signal.SIGINT)
         output, _ = proc.communicate(timeout=60)
