@@ -36,8 +36,8 @@ from rrp3_description.resources import load_parameter_defaults, share_file
 
 from . import validation as v
 from .laws import JOINT, LAWS, TASK, ControlLaw, Measurement
-from .ros_params import (ParamSpec, ValidatedParameters, final_log, help_text,
-                         print_help_if_asked, run_node, spin_until_shutdown)
+from .ros_params import (ParamSpec, ValidatedParameters, final_log, flush_publishers,
+                         help_text, print_help_if_asked, run_node, spin_until_shutdown)
 from .trajectory import Constant, point_to_point
 from .validation import ParameterValueError
 
@@ -381,14 +381,10 @@ class ControllerNode:
             st.force_measured.x = st.force_measured.y = st.force_measured.z = 0.0
         self.pub_state.publish(st)
 
-    def flush(self, timeout_s: float = 3.5) -> None:
-        """Wait (timeout_s at most: Fast DDS's ~3 s heartbeat, which repairs
-        what a slow subscriber missed, and a margin) until every reliable
-        subscriber acknowledged the commands and states published so far."""
-        from rclpy.duration import Duration
-        end = time.monotonic() + timeout_s
-        for pub in (self.pub_cmd, self.pub_state):
-            pub.wait_for_all_acked(Duration(seconds=max(end - time.monotonic(), 0.0)))
+    def flush(self, timeout_s: float) -> None:
+        """Wait (timeout_s at most) until every reliable subscriber acknowledged
+        the commands and states published so far."""
+        flush_publishers((self.pub_cmd, self.pub_state), timeout_s)
 
     def close(self) -> None:
         final_log(self.node.get_name(), f'controller: answered {self.answered} joint states, '

@@ -113,6 +113,22 @@ class ValidatedParameters(Generic[T]):
         return SetParametersResult(successful=True)
 
 
+#: How long a node waits after SIGINT/SIGTERM for its reliable subscribers to
+#: acknowledge what it published: Fast DDS repairs what a slow subscriber
+#: missed at the writer's next heartbeat (3 s by default, 50 ms under the
+#: runner's profile), plus a margin.
+SIGNAL_FLUSH_S = 3.5
+
+
+def flush_publishers(publishers, timeout_s: float) -> None:
+    """Wait, timeout_s in all at most, until every reliable subscriber of
+    these publishers acknowledged what they published."""
+    from rclpy.duration import Duration
+    end = time.monotonic() + timeout_s
+    for pub in publishers:
+        pub.wait_for_all_acked(Duration(seconds=max(end - time.monotonic(), 0.0)))
+
+
 def _interrupt(signum, frame) -> None:
     raise KeyboardInterrupt(f'signal {signum}')
 
@@ -123,8 +139,9 @@ def run_node(make_node: Callable[[], object], spin: Callable[[object], None],
 
     The signals raise KeyboardInterrupt in the spin loop while the context is
     still up (rclpy's own handler would shut it down first), so that a node
-    with a ``flush()`` hands its last messages over to its reliable
-    subscribers (a recorder) before it goes. A second signal skips the flush.
+    with a ``flush(timeout_s)`` hands its last messages over to its reliable
+    subscribers (a recorder) before it goes, SIGNAL_FLUSH_S at most. A second
+    signal skips the flush.
     ``spin`` must wake up now and then (spin_once with a timeout) for the
     signal to be seen. An invalid parameter at start is printed with its
     reason and gives exit status 2.
@@ -151,7 +168,7 @@ def run_node(make_node: Callable[[], object], spin: Callable[[object], None],
             try:
                 flush = getattr(node, 'flush', None)
                 if flush is not None and rclpy.ok():
-                    flush()
+                    flush(SIGNAL_FLUSH_S)
             except KeyboardInterrupt:
                 pass
             close = getattr(node, 'close', None)

@@ -14,6 +14,7 @@ class _JointGainsLaw(ControlLaw):
 
     space = JOINT
     parameters = ('kp', 'kd', 'q_desired')
+    _kernel: str       #: the robot kernel the law evaluates (robot.kernel)
 
     def __init__(self, robot, kp, kd, q_desired=None, reference=None) -> None:
         if reference is None and q_desired is not None:
@@ -25,6 +26,7 @@ class _JointGainsLaw(ControlLaw):
         # floats and the robot's one-state kernels (a numpy call on a (3,)
         # array costs as much as ~20 float operations).
         self._kp, self._kd = self.kp.tolist(), self.kd.tolist()
+        self._model = robot.kernel(self._kernel)
 
 
 class JointPDGravity(_JointGainsLaw):
@@ -38,16 +40,13 @@ class JointPDGravity(_JointGainsLaw):
     """
 
     name = 'joint_pd_gravity'
-
-    def __init__(self, robot, kp, kd, q_desired=None, reference=None) -> None:
-        super().__init__(robot, kp, kd, q_desired, reference)
-        self._gravity = robot.kernel('gravity')
+    _kernel = 'gravity'
 
     def compute(self, m: Measurement) -> LawOutput:
         q_d = components(self.reference, m.t)[0]
         q, qd, kp, kd = m.q.tolist(), m.qd.tolist(), self._kp, self._kd
         e = [a - b for a, b in zip(q_d, q)]
-        g = self._gravity(q)
+        g = self._model(q)
         u = [g[i] + kp[i] * e[i] - kd[i] * qd[i] for i in range(len(q))]
         return LawOutput(np.array(u), np.array(q_d), m.q, np.array(e))
 
@@ -64,15 +63,12 @@ class JointInverseDynamics(_JointGainsLaw):
     """
 
     name = 'joint_inverse_dynamics'
-
-    def __init__(self, robot, kp, kd, q_desired=None, reference=None) -> None:
-        super().__init__(robot, kp, kd, q_desired, reference)
-        self._newton_euler = robot.kernel('newton_euler')
+    _kernel = 'newton_euler'
 
     def compute(self, m: Measurement) -> LawOutput:
         q_d, qd_d, qdd_d = components(self.reference, m.t)
         q, qd, kp, kd = m.q.tolist(), m.qd.tolist(), self._kp, self._kd
         e = [a - b for a, b in zip(q_d, q)]
         y = [qdd_d[i] + kd[i] * (qd_d[i] - qd[i]) + kp[i] * e[i] for i in range(len(q))]
-        u = self._newton_euler(q, qd, y)
+        u = self._model(q, qd, y)
         return LawOutput(np.array(u), np.array(q_d), m.q, np.array(e))

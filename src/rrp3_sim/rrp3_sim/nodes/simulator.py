@@ -24,8 +24,9 @@ from typing import Optional
 import numpy as np
 
 from rrp3_controllers import validation as v
-from rrp3_controllers.ros_params import (ParamSpec, ValidatedParameters, final_log, help_text,
-                                         print_help_if_asked, run_node)
+from rrp3_controllers.ros_params import (ParamSpec, ValidatedParameters, final_log,
+                                         flush_publishers, help_text, print_help_if_asked,
+                                         run_node)
 from rrp3_controllers.validation import ParameterValueError
 from rrp3_description import interfaces as itf
 from rrp3_description import load_robot
@@ -37,13 +38,11 @@ from ..wall import Wall, WallError
 
 MODES = ('realtime', 'lockstep')
 SAFE_EFFORTS = ('gravity_hold', 'zero')
-#: Flushing (waiting until every reliable subscriber has acknowledged what was
-#: published): a slow subscriber, such as the recorder on a busy machine, may
-#: miss samples, which Fast DDS repairs only at its next heartbeat (~3 s by
-#: default). At the end of a run the simulator waits END_FLUSH_S at most before
-#: its writers go; after a signal, SIGNAL_FLUSH_S (a heartbeat and a margin).
+#: At the end of a run (end_time) the simulator waits this long at most for
+#: its reliable subscribers to acknowledge what it published before its
+#: writers go (a lagging recorder gets its tail; after a signal run_node
+#: waits SIGNAL_FLUSH_S).
 END_FLUSH_S = 10.0
-SIGNAL_FLUSH_S = 3.5
 
 SPECS = (
     ParamSpec('rate', 'Integration rate [Hz]; the step is 1/rate.', read_only=True),
@@ -437,16 +436,11 @@ class SimulatorNode:
         if self.diverged:
             self._hold_after_divergence(executor)
 
-    def flush(self, timeout_s: float = SIGNAL_FLUSH_S) -> None:
+    def flush(self, timeout_s: float) -> None:
         """Wait (timeout_s at most) until every reliable subscriber acknowledged
-        what was published: a lagging recorder gets the last steps before the
-        writers go. run() calls it at the end of a run (END_FLUSH_S), run_node
-        after a signal (the default: a subscriber that vanished must not hold
-        Ctrl-C up)."""
-        from rclpy.duration import Duration
-        end = time.monotonic() + timeout_s
-        for pub in (self.pub_js, self.pub_wrench, self.pub_pose, self.pub_clock):
-            pub.wait_for_all_acked(Duration(seconds=max(end - time.monotonic(), 0.0)))
+        what was published; run() calls it at the end of a run, run_node after
+        a signal."""
+        flush_publishers((self.pub_js, self.pub_wrench, self.pub_pose, self.pub_clock), timeout_s)
 
     def close(self) -> None:
         s = self.params.settings

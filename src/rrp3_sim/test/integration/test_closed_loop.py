@@ -128,12 +128,15 @@ def test_realtime_watchdog_and_bad_commands_keep_the_state_finite(ros):
     box = probe.listen(itf.JOINT_STATES, JointState, depth=10000)
     pub = probe.publisher(itf.EFFORT_COMMANDS, Float64MultiArray)
     sim = ros.start('simulator', 'simulator', params={'mode': 'realtime', 'command_timeout': 0.05})
-    probe.wait_for(lambda: len(box) > 50, 30, 'joint states')
+    probe.wait_for(lambda: len(box) > 50 and pub.get_subscription_count() > 0, 30,
+                   'joint states, and the simulator subscribed to our commands')
     for data in ([math.nan, 0.0, 0.0], [1.0, 2.0], [math.inf, 1.0, 1.0], [0.0] * 4):
         for _ in range(20):
             pub.publish(Float64MultiArray(data=data))
             time.sleep(0.005)
-    time.sleep(0.3)
+    probe.wait_for(lambda: 'rejected command' in sim.output(), 10, 'the rejections')
+    n = len(box)
+    probe.wait_for(lambda: len(box) > n + 200, 10, '200 more states after the rejections')
     with probe.lock:
         msgs = list(box)
     assert sim.alive(), sim.output()
