@@ -9,8 +9,9 @@ from .errors import RepresentationSingularityError, RobotDescriptionError, Unrea
 from .linalg import damped_least_squares
 from .params import RobotParams, load_params
 from .paths import packaged_robot_yaml
+from .regressor import inertial_parameters, regressor
 from .robot import Robot, load_robot
 
 __all__ = ["load_robot", "Robot", "RobotParams", "load_params", "packaged_robot_yaml",
-           "damped_least_squares", "RobotDescriptionError", "UnreachableError",
+           "damped_least_squares", "regressor", "inertial_parameters", "RobotDescriptionError", "UnreachableError",
            "RepresentationSingularityError"]

@@ -122,6 +122,12 @@ class Robot:
             joints.append(dataclasses.replace(j, friction=f))
         return Robot(dataclasses.replace(self.params, joints=tuple(joints)), self.specialise)
 
+    def with_payload(self, mass: float) -> "Robot":
+        """A copy of this robot carrying a point mass [kg, >= 0] at the end-effector
+        origin, added to the last link (see :func:`.regressor.with_payload`)."""
+        from .regressor import with_payload
+        return with_payload(self, mass)
+
     def __repr__(self) -> str:
         return f"Robot({self.params.name!r}, joints={self.joint_names}, source={self.params.source!r})"
 

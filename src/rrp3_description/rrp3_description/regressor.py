@@ -1,0 +1,154 @@
+"""The dynamics linear in the inertial parameters: the regressor of Slotine-Li
+adaptive control (Siciliano et al. sec. 7.2.1, eq. 7.81; sec. 8.5.4).
+
+Each link k contributes ten parameters, in its own DH frame k (the frame the
+robot.yaml com and inertia are given in):
+
+    pi_k = (m, m c_x, m c_y, m c_z, I_xx, I_xy, I_xz, I_yy, I_yz, I_zz)
+
+with I the inertia tensor about the ORIGIN of frame k (Steiner:
+I_o = I_C + m (|c|^2 I - c c^T)). With them
+
+    Y(q, q', q'_r, q''_r) pi = B(q) q''_r + C(q, q') q'_r + g(q)
+
+for the Christoffel C of the model (eq. 7.45). Friction is not part of pi (the
+adaptive law adds the model's F(q') as a known term); rotors (motor terms) are
+not covered and are refused.
+
+How: the recursive Newton-Euler equations are linear in pi, so a Newton-Euler
+pass that carries coefficient matrices instead of numbers gives the classic
+regressor Y_NE(q, v, a) with Y_NE pi = B a + C(q, v) v + g. The Christoffel
+C(q, v) w is a symmetric bilinear form in (v, w), so by polarisation
+C(q, q') q'_r = C(q, s) s - C(q, d) d with s = (q' + q'_r)/2, d = (q' - q'_r)/2:
+
+    Y = Y_NE(q, s, q''_r; gravity) - Y_NE(q, d, 0; no gravity)
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .errors import RobotDescriptionError
+from .model import _steiner, dh_constant
+
+__all__ = ["PARAMETERS_PER_LINK", "PARAMETER_NAMES", "inertial_parameters", "regressor",
+           "with_payload"]
+
+PARAMETERS_PER_LINK = 10
+PARAMETER_NAMES = ("m", "mcx", "mcy", "mcz", "ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+
+def _check_no_motors(robot) -> None:
+    for i, j in enumerate(robot.params.joints):
+        mo = j.motor
+        if mo.gear_ratio or mo.rotor_inertia or mo.rotor_mass:
+            raise RobotDescriptionError(
+                f"{robot.params.source}: joints[{i}].motor: the dynamics regressor covers links "
+                "only; expected zero motor terms (gear_ratio, rotor_inertia, rotor_mass)")
+
+
+def inertial_parameters(robot) -> np.ndarray:
+    """pi (10 n,): the robot's inertial parameters, link by link (see the module doc)."""
+    _check_no_motors(robot)
+    out = []
+    for j in robot.params.joints:
+        m, c = j.link.mass, np.asarray(j.link.com, dtype=float)
+        I = j.link.inertia.matrix + _steiner(m, c)
+        out += [m, *(m * c), I[0, 0], I[0, 1], I[0, 2], I[1, 1], I[1, 2], I[2, 2]]
+    return np.array(out)
+
+
+def _skew(w) -> np.ndarray:
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def _inertia_map(w) -> np.ndarray:
+    """L(w) (3x6): I w = L(w) (I_xx, I_xy, I_xz, I_yy, I_yz, I_zz)."""
+    return np.array([[w[0], w[1], w[2], 0.0, 0.0, 0.0],
+                     [0.0, w[0], 0.0, w[1], w[2], 0.0],
+                     [0.0, 0.0, w[0], 0.0, w[1], w[2]]])
+
+
+def _newton_euler_regressor(robot, T, v, a, gravity: bool) -> np.ndarray:
+    """Y_NE (n x 10 n) at the frames T of q: Y_NE pi = B a + C(q, v) v (+ g).
+
+    Forward recursion in base_link (Siciliano eqs. 7.107-7.109 written in the
+    base frame), then per link its wrench about its frame origin as a linear
+    map of pi_k (the Newton and Euler equations, 7.110-7.111), projected on
+    the axes of the joints that carry it.
+    """
+    n = robot.n
+    Y = np.zeros((n, PARAMETERS_PER_LINK * n))
+    omega, alpha = np.zeros(3), np.zeros(3)
+    acc = -np.asarray(robot.params.gravity, dtype=float) if gravity else np.zeros(3)
+    origins = [Tk[:3, 3] for Tk in T]
+    axes = [Tk[:3, 2] for Tk in T]
+    revolute = robot.model.revolute
+    for j in range(n):
+        z, r = axes[j], origins[j + 1] - origins[j]
+        if revolute[j]:
+            alpha = alpha + a[j] * z + v[j] * np.cross(omega, z)
+            omega = omega + v[j] * z
+            acc = acc + np.cross(alpha, r) + np.cross(omega, np.cross(omega, r))
+        else:
+            acc = (acc + a[j] * z + 2.0 * v[j] * np.cross(omega, z) + np.cross(alpha, r)
+                   + np.cross(omega, np.cross(omega, r)))
+        R = T[j + 1][:3, :3]
+        w, dw, ab = R.T @ omega, R.T @ alpha, R.T @ acc          # in frame j+1
+        Sw = _skew(w)
+        A_f = np.zeros((3, PARAMETERS_PER_LINK))
+        A_n = np.zeros((3, PARAMETERS_PER_LINK))
+        A_f[:, 0] = ab                                          # m a
+        A_f[:, 1:4] = _skew(dw) + Sw @ Sw                       # dw x h + w x (w x h)
+        A_n[:, 1:4] = -_skew(ab)                                # h x a
+        A_n[:, 4:] = _inertia_map(dw) + Sw @ _inertia_map(w)    # I dw + w x (I w)
+        F, N = R @ A_f, R @ A_n                                 # base frame, about o_{j+1}
+        cols = slice(PARAMETERS_PER_LINK * j, PARAMETERS_PER_LINK * (j + 1))
+        for i in range(j + 1):
+            if revolute[i]:
+                Y[i, cols] = axes[i] @ (N + _skew(origins[j + 1] - origins[i]) @ F)
+            else:
+                Y[i, cols] = axes[i] @ F
+    return Y
+
+
+def regressor(robot, q, qd, qd_r, qdd_r) -> np.ndarray:
+    """Y(q, q', q'_r, q''_r) (n x 10 n): Y pi = B q''_r + C(q, q') q'_r + g(q).
+
+    For one state (each argument n values); see the module doc for pi.
+    """
+    _check_no_motors(robot)
+    q, qd, qd_r, qdd_r = (np.asarray(x, dtype=float) for x in (q, qd, qd_r, qdd_r))
+    T = robot.frames(q)[1:-1]                      # frames 0 .. n, base_link
+    zero = np.zeros(robot.n)
+    return (_newton_euler_regressor(robot, T, 0.5 * (qd + qd_r), qdd_r, True)
+            - _newton_euler_regressor(robot, T, 0.5 * (qd - qd_r), zero, False))
+
+
+def with_payload(robot, mass: float):
+    """A copy of robot whose last link carries a point mass [kg] at the
+    end-effector origin (mass, centre of mass and inertia of the last link
+    updated by Steiner's theorem); mass = 0 returns robot itself."""
+    from .robot import Robot
+    mass = float(mass)
+    if not (np.isfinite(mass) and mass >= 0.0):
+        raise RobotDescriptionError(f"payload_mass: expected a finite number >= 0 kg, got {mass!r}")
+    if mass == 0.0:
+        return robot
+    p = robot.params
+    last = p.joints[-1]
+    link = last.link
+    m, c = link.mass, np.asarray(link.com, dtype=float)
+    tip = np.array(dh_constant(p.ee_dh)[9:])       # the end-effector origin in frame n
+    total = m + mass
+    com = (m * c + mass * tip) / total
+    I = link.inertia.matrix + _steiner(m, c - com) + _steiner(mass, tip - com)
+    inertia = dataclasses.replace(link.inertia, ixx=float(I[0, 0]), iyy=float(I[1, 1]),
+                                  izz=float(I[2, 2]), ixy=float(I[0, 1]), ixz=float(I[0, 2]),
+                                  iyz=float(I[1, 2]))
+    com.setflags(write=False)
+    new_link = dataclasses.replace(link, mass=total, com=com, inertia=inertia)
+    joints = p.joints[:-1] + (dataclasses.replace(last, link=new_link),)
+    return Robot(dataclasses.replace(p, joints=joints, source=f"{p.source} + {mass:g} kg payload"),
+                 robot.specialise)
