@@ -14,5 +14,11 @@
     f_desired: [0.0, 10.0, 0.0]           # N, base_link, force laws: the environment's force on
                                           #   the end-effector (10 N against the default wall,
                                           #   whose outward normal is +y)
+    constraint_normal: [0.0, 0.0, 0.0]   # hybrid_force_motion: the force-controlled axis [base_link];
+                                          #   (0, 0, 0) = the direction of f_desired
+    robot_description_file: ""            # the robot YAML the controller believes; "" = the packaged
+                                          #   robot.yaml (read-only)
+    payload_mass: 0.0                     # kg, >= 0: a point mass at the end-effector origin added to
+                                          #   the last link of that model (read-only)
     compliance_mode: passive              # compliance: passive | active
     orientation_desired: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]   # R_d, row-major (active compliance)

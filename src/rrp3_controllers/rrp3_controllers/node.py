@@ -31,7 +31,6 @@ from typing import Optional
 import numpy as np
 
 from rrp3_description import interfaces as itf
-from rrp3_description import load_robot
 from rrp3_description.resources import load_parameter_defaults, share_file
 
 from . import validation as v
@@ -47,6 +46,10 @@ COMMON_SPECS = (
     ParamSpec('trajectory_duration', 'Seconds of a quintic move from the first measured state '
               '(or the state at a change of target) to the target, in the law\'s space; '
               '0 = a step.'),
+    ParamSpec('robot_description_file', 'The robot YAML the controller believes (its model); '
+              'empty = the packaged robot.yaml. The simulator keeps its own.', read_only=True),
+    ParamSpec('payload_mass', 'kg, >= 0: a point mass at the end-effector origin added to the '
+              'last link of the controller\'s model.', read_only=True),
 )
 #: The parameter that holds the target, by the space of the law's reference.
 TARGET = {JOINT: 'q_desired', TASK: 'x_desired'}
@@ -68,6 +71,22 @@ LAW_SPECS = {
                            '10 N: 10 n).'),
     'compliance_mode': ParamSpec('compliance_mode', 'passive (error and gains in the base '
                                  'frame) or active (in the desired frame orientation_desired).'),
+    'kp_inner': ParamSpec('kp_inner', 'Admittance: gains K_Pc of the inner motion loop per '
+                          'base-frame axis [1/s^2], >= 0.'),
+    'kd_inner': ParamSpec('kd_inner', 'Admittance: gains K_Dc of the inner motion loop per '
+                          'base-frame axis [1/s], >= 0.'),
+    'force_kp': ParamSpec('force_kp', 'Hybrid force/motion: force gain along the constraint '
+                          'normal [m/(s^2 N)], >= 0.'),
+    'force_kd': ParamSpec('force_kd', 'Hybrid force/motion: damping along the constraint '
+                          'normal [1/s], >= 0.'),
+    'constraint_normal': ParamSpec('constraint_normal', 'Hybrid force/motion: the '
+                                   'force-controlled axis [base_link]; (0, 0, 0) = the direction '
+                                   'of f_desired. Motion is controlled in the plane across it.'),
+    'lambda': ParamSpec('lambda', 'Adaptive: Lambda per joint [1/s], >= 0 (sigma = '
+                        'q~\' + Lambda q~).'),
+    'adaptation_gain': ParamSpec('adaptation_gain', 'Adaptive: K_pi^-1, 10 values >= 0, one per '
+                                 'kind of inertial parameter (m, m c_x, m c_y, m c_z, I_xx, I_xy, '
+                                 'I_xz, I_yy, I_yz, I_zz about the link frame), for every link.'),
     'orientation_desired': ParamSpec('orientation_desired', 'R_d of active compliance: 9 '
                                      'numbers, row-major, a rotation matrix.'),
 }
@@ -115,9 +134,7 @@ class ControllerNode:
         self.node = Node(itf.CONTROLLER_NODE, parameter_overrides=[
             Parameter('use_sim_time', Parameter.Type.BOOL, True)])
         self.log = self.node.get_logger()
-        self.robot = load_robot()
-        n = len(self.robot.joint_names)
-        self.n = n
+        self.robot = None             # the model the controller believes (first _build)
 
         # Which law? Read `controller` first: the other defaults depend on it.
         common = load_parameter_defaults('rrp3_controllers', 'controller.yaml')
@@ -133,6 +150,7 @@ class ControllerNode:
         self.params = ValidatedParameters(self.node, node_defaults(name), specs,
                                           self._build, self._apply)
         self.law = self.params.settings['law']
+        self.n = self.robot.n
         self._warn_target(self.params.settings)
 
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -172,9 +190,11 @@ class ControllerNode:
 
     # -- parameters ------------------------------------------------------
     def _build(self, p: dict) -> dict:
+        if self.robot is None:        # read-only: loaded once
+            self.robot = v.robot_model(p['robot_description_file'], p['payload_mass'])
         kwargs = {k: p[k] for k in self.law_cls.parameters}
         law = self.law_cls(self.robot, **kwargs)
-        target = v.vector(self.target_name, p[self.target_name], self.n)
+        target = v.vector(self.target_name, p[self.target_name], self.robot.n)
         return {
             'law': law,
             'target': target,
@@ -270,8 +290,8 @@ class ControllerNode:
         f = self._task_vector('wrench reference', msg, msg.wrench.force)
         if f is None:
             return
-        if not self.law_cls.needs_force:
-            self._reject('wrench reference', f'{self.law.name} is no force law')
+        if getattr(self.law, 'set_force_desired', None) is None:
+            self._reject('wrench reference', f'{self.law.name} takes no force reference')
             return
         self.law.set_force_desired(f)
 
@@ -379,6 +399,8 @@ class ControllerNode:
         else:
             st.force_desired.x = st.force_desired.y = st.force_desired.z = 0.0
             st.force_measured.x = st.force_measured.y = st.force_measured.z = 0.0
+        pe = out.parameter_estimate
+        st.parameter_estimate = array.array('d', () if pe is None else pe.tolist())
         self.pub_state.publish(st)
 
     def flush(self, timeout_s: float) -> None:

@@ -70,3 +70,16 @@ def rotation(name: str, value) -> np.ndarray:
             f'{name} must be a rotation matrix (9 numbers, row-major, orthonormal, '
             f'det +1), got {v.tolist()}')
     return r
+
+
+def robot_model(robot_description_file: str, payload_mass):
+    """The robot model of the parameters robot_description_file ("" = the packaged
+    robot.yaml) and payload_mass [kg, >= 0, a point mass at the end-effector
+    origin added to the last link]; ParameterValueError naming the parameter."""
+    from rrp3_description import load_robot
+    mass = scalar('payload_mass', payload_mass, minimum=0.0)
+    try:
+        robot = load_robot(str(robot_description_file) or None)
+    except (OSError, ValueError) as e:
+        raise ParameterValueError(f'robot_description_file: {e}') from None
+    return robot.with_payload(mass)

@@ -28,7 +28,8 @@ def test_every_law_is_registered_with_defaults(defaults, robot):
         doc = LAWS[name].__doc__
         assert 'Siciliano' in doc and ('eq' in doc)      # each cites its equation
     assert {n for n in LAWS if LAWS[n].needs_force} == {
-        'force_inner_position', 'force_inner_velocity', 'parallel_force_position'}
+        'force_inner_position', 'force_inner_velocity', 'parallel_force_position',
+        'impedance', 'admittance', 'hybrid_force_motion'}
 
 
 @pytest.mark.parametrize('name', NEW_LAWS)

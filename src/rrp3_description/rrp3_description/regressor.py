@@ -70,6 +70,17 @@ def _inertia_map(w) -> np.ndarray:
                      [0.0, 0.0, w[0], 0.0, w[1], w[2]]])
 
 
+# 3-vectors as tuples of floats in the recursion (a numpy call on a (3,) array
+# costs as much as ~20 float operations).
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _axpy(*terms):
+    """sum of c * x over (c, x) pairs."""
+    return tuple(sum(c * x[k] for c, x in terms) for k in range(3))
+
+
 def _newton_euler_regressor(robot, T, v, a, gravity: bool) -> np.ndarray:
     """Y_NE (n x 10 n) at the frames T of q: Y_NE pi = B a + C(q, v) v (+ g).
 
@@ -80,22 +91,23 @@ def _newton_euler_regressor(robot, T, v, a, gravity: bool) -> np.ndarray:
     """
     n = robot.n
     Y = np.zeros((n, PARAMETERS_PER_LINK * n))
-    omega, alpha = np.zeros(3), np.zeros(3)
-    acc = -np.asarray(robot.params.gravity, dtype=float) if gravity else np.zeros(3)
+    omega = alpha = (0.0, 0.0, 0.0)
+    acc = tuple(-float(x) for x in robot.params.gravity) if gravity else (0.0, 0.0, 0.0)
     origins = [Tk[:3, 3] for Tk in T]
     axes = [Tk[:3, 2] for Tk in T]
     revolute = robot.model.revolute
+    v, a = [float(x) for x in v], [float(x) for x in a]
     for j in range(n):
-        z, r = axes[j], origins[j + 1] - origins[j]
+        z, r = axes[j].tolist(), (origins[j + 1] - origins[j]).tolist()
         if revolute[j]:
-            alpha = alpha + a[j] * z + v[j] * np.cross(omega, z)
-            omega = omega + v[j] * z
-            acc = acc + np.cross(alpha, r) + np.cross(omega, np.cross(omega, r))
+            alpha = _axpy((1.0, alpha), (a[j], z), (v[j], _cross(omega, z)))
+            omega = _axpy((1.0, omega), (v[j], z))
+            acc = _axpy((1.0, acc), (1.0, _cross(alpha, r)), (1.0, _cross(omega, _cross(omega, r))))
         else:
-            acc = (acc + a[j] * z + 2.0 * v[j] * np.cross(omega, z) + np.cross(alpha, r)
-                   + np.cross(omega, np.cross(omega, r)))
+            acc = _axpy((1.0, acc), (a[j], z), (2.0 * v[j], _cross(omega, z)),
+                        (1.0, _cross(alpha, r)), (1.0, _cross(omega, _cross(omega, r))))
         R = T[j + 1][:3, :3]
-        w, dw, ab = R.T @ omega, R.T @ alpha, R.T @ acc          # in frame j+1
+        w, dw, ab = (R.T @ np.array((omega, alpha, acc)).T).T     # in frame j+1
         Sw = _skew(w)
         A_f = np.zeros((3, PARAMETERS_PER_LINK))
         A_n = np.zeros((3, PARAMETERS_PER_LINK))

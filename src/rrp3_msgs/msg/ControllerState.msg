@@ -28,3 +28,8 @@ float64[] effort
 bool force_valid
 geometry_msgs/Vector3 force_desired
 geometry_msgs/Vector3 force_measured
+
+# Adaptive laws only (empty otherwise): the current estimate of the dynamic
+# parameters, link by link (m, m c_x, m c_y, m c_z, I_xx, I_xy, I_xz, I_yy,
+# I_yz, I_zz; kg, kg m, kg m^2, in the link's DH frame, inertia about its origin).
+float64[] parameter_estimate

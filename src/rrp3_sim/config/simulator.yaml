@@ -10,6 +10,7 @@
     initial_positions: [0.0, -0.15, 0.0]    # rad, m, rad (read-only)
     initial_velocities: [0.0, 0.0, 0.0]     # rad/s, m/s, rad/s (read-only)
     robot_description_file: ""    # robot YAML; "" = the packaged robot.yaml (read-only)
+    payload_mass: 0.0             # kg, >= 0: point mass at the end-effector origin on the last link (read-only)
     end_time: 0.0                 # s of sim time: stop stepping and exit there; 0 = run until stopped
     command_timeout: 0.1          # s of sim time without a valid command -> safe effort
     lockstep_timeout: 1.0         # s of wall time waiting for an answer -> safe effort

@@ -74,18 +74,18 @@ def _resolve_simulator(path: Path, given: dict) -> dict:
         st = build_settings(resolved)
     except ParameterValueError as e:
         _fail(path, 'simulator', str(e))
-    from rrp3_description import load_robot
+    from rrp3_controllers.validation import robot_model
     from .plant import Plant, PlantError
     try:
-        Plant(load_robot(st.robot_file or None), st.step_ns, st.integrator, st.wall, st.q0, st.qd0)
+        Plant(robot_model(st.robot_file, st.payload_mass), st.step_ns, st.integrator, st.wall, st.q0, st.qd0)
     except (PlantError, OSError, ValueError) as e:
         _fail(path, 'simulator', str(e))
     return resolved
 
 
 def _resolve_controller(path: Path, given: dict) -> dict:
-    from rrp3_description import load_robot
     from rrp3_controllers.laws import LAWS
+    from rrp3_controllers.validation import robot_model
     from rrp3_controllers.node import COMMON_SPECS, LAW_SPECS, node_defaults
 
     flat = flatten(given)
@@ -104,7 +104,8 @@ def _resolve_controller(path: Path, given: dict) -> dict:
     defaults = {k: v for k, v in node_defaults(name).items() if k in allowed}
     resolved = {**defaults, **flat}
     try:
-        law(load_robot(), **{k: resolved[k] for k in law.parameters})
+        law(robot_model(resolved['robot_description_file'], resolved['payload_mass']),
+            **{k: resolved[k] for k in law.parameters})
     except ParameterValueError as e:
         _fail(path, 'controller', str(e))
     return resolved

@@ -5,9 +5,11 @@ its default gains in config/law_defaults.yaml.
 """
 from __future__ import annotations
 
+from .adaptive import Adaptive
 from .base import JOINT, TASK, ControlLaw, LawOutput, Measurement
 from .compliance import Compliance
 from .force import ForceInnerPosition, ForceInnerVelocity, ForceLaw, ParallelForcePosition
+from .interaction import Admittance, HybridForceMotion, Impedance
 from .joint import JointInverseDynamics, JointPDGravity
 from .operational import OperationalInverseDynamics, OperationalPDGravity
 from .task import TaskSpaceLaw
@@ -22,10 +24,15 @@ LAWS: dict[str, type[ControlLaw]] = {
         ForceInnerPosition,
         ForceInnerVelocity,
         ParallelForcePosition,
+        Impedance,
+        Admittance,
+        HybridForceMotion,
+        Adaptive,
     )
 }
 
 __all__ = ['LAWS', 'ControlLaw', 'LawOutput', 'Measurement', 'JOINT', 'TASK',
            'JointPDGravity', 'JointInverseDynamics', 'OperationalPDGravity',
            'OperationalInverseDynamics', 'Compliance', 'ForceLaw', 'ForceInnerPosition',
-           'ForceInnerVelocity', 'ParallelForcePosition', 'TaskSpaceLaw']
+           'ForceInnerVelocity', 'ParallelForcePosition', 'TaskSpaceLaw', 'Impedance',
+           'Admittance', 'HybridForceMotion', 'Adaptive']

@@ -38,6 +38,7 @@ class LawOutput:
     error: np.ndarray                #: reference - measurement
     force_desired: Optional[np.ndarray] = None   #: N, base frame, sensor convention
     force_measured: Optional[np.ndarray] = None
+    parameter_estimate: Optional[np.ndarray] = None   #: adaptive laws: the estimate pi^
 
 
 class ControlLaw(abc.ABC):

@@ -42,6 +42,25 @@ INTEGRAL_LIMIT = 0.1
 MAX_DT = 0.05
 
 
+def measured_force(law: str, m: Measurement) -> np.ndarray:
+    """m.force [N, base frame, sensor convention]; ValueError naming the law if absent."""
+    if m.force is None:
+        raise ValueError(f'{law} needs a force measurement (Measurement.force)')
+    return np.asarray(m.force, dtype=float)
+
+
+def inner_motion_loop(robot, m: Measurement, J: np.ndarray, bias: np.ndarray,
+                      xdd: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """u = B y + n + J^T f_e, y = J^-1 (xdd - J' q') (Siciliano eqs. 9.50-9.51, clipped):
+    with an exact model the end-effector's acceleration is xdd [m/s^2, base
+    frame] whatever the measured contact force f (sensor convention, f_e = -f)."""
+    y = robust_solve(J, xdd - bias)
+    # B y + n - J_P^T f = B y + n + J^T f_e: the same as
+    # robot.inverse_dynamics(q, q', y, f_ext=f), without a second pass over the chain.
+    u = robot.inverse_dynamics(m.q, m.qd, y) - J.T @ f
+    return clip_effort(robot, u)
+
+
 class ForceLaw(TaskSpaceLaw):
     """What the force laws share: f_desired, the force measurement, the inner loop."""
 
@@ -61,18 +80,12 @@ class ForceLaw(TaskSpaceLaw):
         self.f_desired = v.vector('force reference', f, 3)
 
     def _force(self, m: Measurement) -> np.ndarray:
-        if m.force is None:
-            raise ValueError(f'{self.name} needs a force measurement (Measurement.force)')
-        return np.asarray(m.force, dtype=float)
+        return measured_force(self.name, m)
 
     def _inner(self, m: Measurement, J: np.ndarray, bias: np.ndarray, a: np.ndarray,
                f: np.ndarray) -> np.ndarray:
         """u = B y + n + J^T f_e with y = J^-1 (M_d^-1 a - J' q') (eqs. 9.50-9.51)."""
-        y = robust_solve(J, a / self.md - bias)
-        # B y + n - J_P^T f = B y + n + J^T f_e: the same as
-        # robot.inverse_dynamics(q, q', y, f_ext=f), without a second pass over the chain.
-        u = self.robot.inverse_dynamics(m.q, m.qd, y) - J.T @ f
-        return clip_effort(self.robot, u)
+        return inner_motion_loop(self.robot, m, J, bias, a / self.md, f)
 
 
 class _Integrator:

@@ -51,7 +51,8 @@ def controller_state(bag: BagData) -> Optional[Series]:
         'effort': np.array([m.effort for m in msgs]),
         'force_valid': np.array([m.force_valid for m in msgs]),
         'force_desired': np.array([vec(m.force_desired) for m in msgs]),
-        'force_measured': np.array([vec(m.force_measured) for m in msgs])})
+        'force_measured': np.array([vec(m.force_measured) for m in msgs]),
+        'parameter_estimate': np.array([m.parameter_estimate for m in msgs])})
 
 
 def wrench(bag: BagData) -> Optional[Series]:

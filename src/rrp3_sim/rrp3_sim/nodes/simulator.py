@@ -29,7 +29,6 @@ from rrp3_controllers.ros_params import (ParamSpec, ValidatedParameters, final_l
                                          run_node)
 from rrp3_controllers.validation import ParameterValueError
 from rrp3_description import interfaces as itf
-from rrp3_description import load_robot
 from rrp3_description.resources import load_parameter_defaults
 
 from ..plant import INTEGRATORS, Plant, PlantDiverged, PlantError, step_ns_for_rate
@@ -53,6 +52,9 @@ SPECS = (
               read_only=True),
     ParamSpec('initial_velocities', 'qd at t = 0 [rad/s, m/s, rad/s].', read_only=True),
     ParamSpec('robot_description_file', 'Robot YAML; empty = the packaged robot.yaml.',
+              read_only=True),
+    ParamSpec('payload_mass', 'kg, >= 0: a point mass at the end-effector origin added to '
+              'the last link of the robot (a payload the controller may not know).',
               read_only=True),
     ParamSpec('end_time', 'Sim time [s] at which the simulator stops stepping and exits '
               '(0 = run until stopped).', read_only=True),
@@ -99,6 +101,7 @@ class SimSettings:
     q0: np.ndarray
     qd0: np.ndarray
     robot_file: str
+    payload_mass: float
     end_time: float
     command_timeout: float
     lockstep_timeout: float
@@ -143,6 +146,7 @@ def build_settings(p: dict) -> SimSettings:
         q0=v.vector('initial_positions', p['initial_positions']),
         qd0=v.vector('initial_velocities', p['initial_velocities']),
         robot_file=str(p['robot_description_file']),
+        payload_mass=v.scalar('payload_mass', p['payload_mass'], minimum=0.0),
         end_time=v.scalar('end_time', p['end_time'], minimum=0.0),
         command_timeout=v.scalar('command_timeout', p['command_timeout'], positive=True),
         lockstep_timeout=v.scalar('lockstep_timeout', p['lockstep_timeout'], positive=True),
@@ -175,10 +179,7 @@ class SimulatorNode:
         self.params = ValidatedParameters(self.node, defaults, SPECS, build_settings,
                                           self._apply_runtime)
         s = self.params.settings
-        try:
-            robot = load_robot(s.robot_file or None)
-        except (OSError, ValueError) as e:
-            raise ParameterValueError(f'robot_description_file: {e}') from None
+        robot = v.robot_model(s.robot_file, s.payload_mass)
         self.robot0 = robot
         try:
             self.plant = Plant(self._robot_for(s), s.step_ns, s.integrator, s.wall, s.q0, s.qd0)

@@ -1,0 +1,82 @@
+"""Adaptive control in joint space (Siciliano et al. sec. 8.5.4, Slotine-Li)."""
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from rrp3_description import inertial_parameters, regressor
+from rrp3_description.regressor import PARAMETERS_PER_LINK
+
+from .. import validation as v
+from ..trajectory import Constant
+from .base import JOINT, ControlLaw, LawOutput, Measurement
+from .force import MAX_DT
+from .task import clip_effort
+
+
+class Adaptive(ControlLaw):
+    """Slotine-Li adaptive control (Siciliano sec. 8.5.4, eqs. 8.92-8.99).
+
+    q'_r = q'_d + Lambda q~,  q''_r = q''_d + Lambda q~',  sigma = q'_r - q' = q~' + Lambda q~,
+    u = Y(q, q', q'_r, q''_r) pi^ + K_D sigma + F(q')                  (eq. 8.96)
+    pi^' = K_pi^-1 Y^T sigma                                           (eq. 8.99)
+
+    Y is the regressor of rrp3_description (Y pi = B q''_r + C q'_r + g, the
+    dynamics linear in the ten inertial parameters of each link: mass, first
+    moments m c, inertia about the link frame's origin); pi^(0) is the
+    parameters of the model the controller believes (robot_description_file,
+    payload_mass), F(q') that model's friction (not adapted). With
+    V = 1/2 sigma^T B sigma + 1/2 q~^T Lambda K_D q~ + 1/2 pi~^T K_pi pi~,
+    V' = -q~'^T K_D q~' - q~^T Lambda K_D Lambda q~ <= 0: the tracking error
+    goes to zero whatever the model error; pi^ need not converge to pi.
+
+    kd = K_D per joint [N m s/rad | N s/m], lambda = Lambda per joint [1/s],
+    adaptation_gain = K_pi^-1, one value per kind of inertial parameter
+    (m, m c_x, m c_y, m c_z, I_xx, I_xy, I_xz, I_yy, I_yz, I_zz), the same
+    for every link. pi^ is integrated over the stamp differences (explicit
+    Euler, at most MAX_DT per step) and published on ~/state.
+    """
+
+    name = 'adaptive'
+    space = JOINT
+    parameters = ('kd', 'lambda', 'adaptation_gain', 'q_desired')
+
+    def __init__(self, robot, kd, adaptation_gain, q_desired=None, reference=None,
+                 **gains) -> None:
+        if set(gains) != {'lambda'}:
+            raise TypeError(f'{self.name}: expected the keyword lambda, got {sorted(gains)}')
+        if reference is None and q_desired is not None:
+            reference = Constant(v.vector('q_desired', q_desired, robot.n))
+        super().__init__(robot, reference)
+        self.kd = v.gains('kd', kd, robot.n)
+        self.lam = v.gains('lambda', gains['lambda'], robot.n)
+        gamma = v.gains('adaptation_gain', adaptation_gain, PARAMETERS_PER_LINK)
+        self.gamma = np.tile(gamma, robot.n)
+        try:
+            self.pi0 = inertial_parameters(robot)
+        except ValueError as e:
+            raise v.ParameterValueError(f'{self.name}: {e}') from None
+        self.reset()
+
+    def reset(self) -> None:
+        self.estimate = self.pi0.copy()           #: pi^
+        self.t: Optional[float] = None
+
+    def take_state(self, old) -> None:
+        if type(old) is type(self):
+            self.estimate, self.t = old.estimate, old.t
+
+    def compute(self, m: Measurement) -> LawOutput:
+        q_d, qd_d, qdd_d = (np.asarray(c, dtype=float) for c in self.reference(m.t))
+        e = q_d - m.q
+        ed = qd_d - m.qd
+        qd_r = qd_d + self.lam * e
+        sigma = ed + self.lam * e
+        Y = regressor(self.robot, m.q, m.qd, qd_r, qdd_d + self.lam * ed)
+        if self.t is not None and m.t > self.t:
+            self.estimate = self.estimate + min(m.t - self.t, MAX_DT) * self.gamma * (Y.T @ sigma)
+        self.t = m.t
+        u = Y @ self.estimate + self.kd * sigma + self.robot.friction(m.qd)
+        return LawOutput(clip_effort(self.robot, u), q_d, m.q, e,
+                         parameter_estimate=self.estimate.copy())

@@ -1,0 +1,195 @@
+"""Interaction control beyond the report: impedance, admittance and hybrid
+force/motion (Siciliano et al. secs. 9.3, 9.4 and 9.7).
+
+Conventions as in force.py: x_e, x_d [m, base frame]; the measured force f
+(Measurement.force, /ft_sensor/wrench) is the environment's force ON the
+end-effector, so the textbook's h_A (the end-effector's force on the
+environment) is -f. All three use the inner motion loop of force.py
+(inverse dynamics with the contact force compensated): with an exact model
+the end-effector's acceleration is exactly the one asked for.
+
+Against an elastic wall of stiffness K, rest position x_r and normal n,
+impedance and admittance come to rest where K_P (x_d - x_e) = -f =
+-K n n^T (x_r - x_e), i.e. along n
+
+    x_e = (K_P + K)^-1 (K_P x_d + K x_r)          (Siciliano eq. 9.3's springs in series)
+
+and x_e = x_d in the wall's plane.
+"""
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import numpy as np
+
+from .. import validation as v
+from .base import LawOutput, Measurement
+from .force import MAX_DT, inner_motion_loop, measured_force
+from .task import TaskSpaceLaw, diagonal_gains, task_kinematics
+
+
+class Impedance(TaskSpaceLaw):
+    """Active impedance control with force measurement (Siciliano sec. 9.3, eqs. 9.30-9.31).
+
+    u = B y + n + J^T f_e,
+    y = J^-1 (x''_d + M_d^-1 (K_D x~' + K_P x~ - h_A) - J' q'),  x~ = x_d - x_e,
+
+    so that the closed loop is the impedance
+        M_d x~'' + K_D x~' + K_P x~ = h_A = -f              (eq. 9.31)
+    per base-frame axis (f the measured force, sensor convention). In free
+    space a step of x_desired gives a second-order response with
+    w_n = sqrt(K_P / M_d), zeta = K_D / (2 sqrt(K_P M_d)): overshoot
+    exp(-zeta pi / sqrt(1 - zeta^2)), damped period 2 pi / (w_n sqrt(1 - zeta^2)).
+    Against a wall of stiffness K: the equilibrium of the module doc; along n
+    the loop is M_d s'' + (K_D + D) s' + (K_P + K) s = const (stable for all
+    positive gains). M_d [kg], K_D [N s/m], K_P [N/m], per axis.
+    """
+
+    name = 'impedance'
+    needs_force = True
+    parameters = ('md', 'kd', 'kp', 'x_desired')
+
+    def __init__(self, robot, md, kd, kp, x_desired=None, reference=None) -> None:
+        super().__init__(robot, reference, x_desired)
+        self.md = v.vector('md', md, 3, positive=True)
+        self.kd = diagonal_gains('kd', kd)
+        self.kp = diagonal_gains('kp', kp)
+
+    def compute(self, m: Measurement) -> LawOutput:
+        f = measured_force(self.name, m)
+        x_d, xd_d, xdd_d = self.reference(m.t)
+        x, J, bias = task_kinematics(self.robot, m.q, m.qd)
+        e = x_d - x
+        xdd = xdd_d + (self.kd * (xd_d - J @ m.qd) + self.kp * e + f) / self.md
+        return LawOutput(inner_motion_loop(self.robot, m, J, bias, xdd, f), x_d, x, e, None, f)
+
+
+class Admittance(TaskSpaceLaw):
+    """Admittance control: impedance control with an inner motion loop (Siciliano
+    sec. 9.4, "position-based impedance"; the scheme of ros2_control's
+    admittance_controller).
+
+    The impedance filter turns the measured force into the compliant frame x_c:
+        M_d z'' + K_D z' + K_P z = h_A = -f,   z = x_d - x_c      (eq. 9.32-9.33)
+    integrated at each measurement (semi-implicit Euler over the stamp
+    difference, at most MAX_DT), from rest (x_c = x_d). An inner operational
+    space motion loop tracks x_c:
+        u = B y + n + J^T f_e,
+        y = J^-1 (x''_c + K_Dc (x'_c - x'_e) + K_Pc (x_c - x_e) - J' q')   (eq. 9.34)
+    (kp_inner = K_Pc [1/s^2], kd_inner = K_Dc [1/s]), so x_e -> x_c and the
+    rest position against a wall is the impedance's (module doc).
+    M_d [kg], K_D [N s/m], K_P [N/m] per base-frame axis.
+    """
+
+    name = 'admittance'
+    needs_force = True
+    parameters = ('md', 'kd', 'kp', 'kp_inner', 'kd_inner', 'x_desired')
+
+    def __init__(self, robot, md, kd, kp, kp_inner, kd_inner, x_desired=None,
+                 reference=None) -> None:
+        super().__init__(robot, reference, x_desired)
+        self.md = v.vector('md', md, 3, positive=True)
+        self.kd = diagonal_gains('kd', kd)
+        self.kp = diagonal_gains('kp', kp)
+        self.kp_inner = diagonal_gains('kp_inner', kp_inner)
+        self.kd_inner = diagonal_gains('kd_inner', kd_inner)
+        self.reset()
+
+    def reset(self) -> None:
+        self.z = np.zeros(3)            #: x_d - x_c [m]
+        self.zd = np.zeros(3)           #: its rate [m/s]
+        self.t: Optional[float] = None
+
+    def take_state(self, old) -> None:
+        if type(old) is type(self):
+            self.z, self.zd, self.t = old.z, old.zd, old.t
+
+    def compute(self, m: Measurement) -> LawOutput:
+        f = measured_force(self.name, m)
+        x_d, xd_d, xdd_d = self.reference(m.t)
+        zdd = (-f - self.kd * self.zd - self.kp * self.z) / self.md
+        if self.t is not None and m.t > self.t:
+            dt = min(m.t - self.t, MAX_DT)
+            self.zd = self.zd + zdd * dt
+            self.z = self.z + self.zd * dt
+        self.t = m.t
+        x, J, bias = task_kinematics(self.robot, m.q, m.qd)
+        x_c, xd_c, xdd_c = x_d - self.z, xd_d - self.zd, xdd_d - zdd
+        xdd = xdd_c + self.kd_inner * (xd_c - J @ m.qd) + self.kp_inner * (x_c - x)
+        return LawOutput(inner_motion_loop(self.robot, m, J, bias, xdd, f), x_d, x, x_d - x,
+                         None, f)
+
+
+def unit_normal(constraint: np.ndarray, f_desired: np.ndarray) -> np.ndarray:
+    """The unit normal of the constraint frame: constraint_normal normalised, or,
+    when it is (0, 0, 0), the direction of f_desired. ParameterValueError if both are zero."""
+    for vec in (constraint, f_desired):
+        norm = math.sqrt(float(vec @ vec))
+        if norm > 1e-12:
+            return vec / norm
+    raise v.ParameterValueError('constraint_normal is (0, 0, 0) and so is f_desired: give the '
+                                'direction of the force-controlled axis')
+
+
+class HybridForceMotion(TaskSpaceLaw):
+    """Hybrid force/motion control in a constraint frame (Siciliano sec. 9.7,
+    the compliant environment of sec. 9.7.1, eqs. 9.103-9.109 for one force axis).
+
+    The constraint frame splits the task space: force is controlled along the
+    normal n (constraint_normal, default the direction of f_desired), motion
+    in the plane orthogonal to it (P = I - n n^T):
+
+        u = B y + n(q, q') + J^T f_e,  y = J^-1 (a - J' q'),
+        a = P (x''_d + K_D (x'_d - x'_e) + K_P (x_d - x_e))
+            + n (k_Pf (f - f_desired).n - k_Df x'_e.n)
+
+    With an exact model the two subspaces decouple: in the plane the motion
+    error obeys e'' + K_D e' + K_P e = 0 (x_desired's projection and, with
+    trajectory_duration > 0, a quintic to it are tracked, velocity and
+    acceleration fed forward); along n, against a wall of stiffness K and
+    damping D, s'' + (k_Df + k_Pf D) s' + k_Pf K s = const, so at rest
+    f.n = f_desired.n exactly (the velocity form of sec. 9.4.2: no model of K
+    is needed). K_P [1/s^2], K_D [1/s] per base-frame axis (projected on the
+    plane); k_Pf = force_kp [m/(s^2 N)], k_Df = force_kd [1/s].
+
+    Published error: P (x_d - x_e), the motion-subspace error (reference =
+    P x_d + n n^T x_e); the force error is in the force fields.
+    """
+
+    name = 'hybrid_force_motion'
+    needs_force = True
+    parameters = ('kp', 'kd', 'force_kp', 'force_kd', 'f_desired', 'constraint_normal',
+                  'x_desired')
+
+    def __init__(self, robot, kp, kd, force_kp, force_kd, f_desired, constraint_normal,
+                 x_desired=None, reference=None) -> None:
+        super().__init__(robot, reference, x_desired)
+        self.kp = diagonal_gains('kp', kp)
+        self.kd = diagonal_gains('kd', kd)
+        self.force_kp = v.scalar('force_kp', force_kp, minimum=0.0)
+        self.force_kd = v.scalar('force_kd', force_kd, minimum=0.0)
+        self.f_desired = v.vector('f_desired', f_desired, 3)
+        self.constraint = v.vector('constraint_normal', constraint_normal, 3)
+        self.n = unit_normal(self.constraint, self.f_desired)
+        self.P = np.eye(3) - np.outer(self.n, self.n)
+
+    def set_force_desired(self, f) -> None:
+        """f_desired [N, base frame, sensor convention]; the normal follows it
+        when constraint_normal is (0, 0, 0)."""
+        f = v.vector('force reference', f, 3)
+        self.n = unit_normal(self.constraint, f)
+        self.P = np.eye(3) - np.outer(self.n, self.n)
+        self.f_desired = f
+
+    def compute(self, m: Measurement) -> LawOutput:
+        f = measured_force(self.name, m)
+        x_d, xd_d, xdd_d = self.reference(m.t)
+        x, J, bias = task_kinematics(self.robot, m.q, m.qd)
+        xd = J @ m.qd
+        n = self.n
+        motion = self.P @ (xdd_d + self.kd * (xd_d - xd) + self.kp * (x_d - x))
+        force = self.force_kp * float((f - self.f_desired) @ n) - self.force_kd * float(xd @ n)
+        u = inner_motion_loop(self.robot, m, J, bias, motion + force * n, f)
+        reference = self.P @ x_d + n * float(n @ x)
+        return LawOutput(u, reference, x, reference - x, self.f_desired.copy(), f)
