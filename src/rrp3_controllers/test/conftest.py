@@ -68,16 +68,17 @@ def wall_of(stiffness: float, damping: float = 20.0, point=WALL_POINT, normal=WA
 
 @pytest.fixture(scope='session')
 def simulate(robot):
-    """simulate(law, T, wall=None, q0=Q0, target=None, on_step=None) -> Run.
+    """simulate(law, T, wall=None, q0=Q0, target=None, on_step=None, plant_robot=None) -> Run.
 
     Steps the plant at 1 kHz (RK4) with the law in the loop, as the lockstep
     simulator does: the law sees the state and the contact force of step k,
-    its effort is held over step k -> k + 1.
+    its effort is held over step k -> k + 1. plant_robot: the plant's model
+    when it differs from the law's (default: the packaged robot).
     """
-    def run(law, T: float, wall=None, q0=Q0, target=None, on_step=None) -> Run:
+    def run(law, T: float, wall=None, q0=Q0, target=None, on_step=None, plant_robot=None) -> Run:
         if target is not None:
             law.set_reference(Constant(np.asarray(target, dtype=float)))
-        plant = Plant(robot, wall=wall, q0=q0)
+        plant = Plant(plant_robot or robot, wall=wall, q0=q0)
         n = int(round(T / plant.h))
         rows = []
         for k in range(n + 1):

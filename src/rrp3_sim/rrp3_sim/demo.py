@@ -20,6 +20,18 @@ from .experiment import ExperimentError, run
 from .scenario import ScenarioError, load_scenario, shipped_scenarios
 
 
+#: Scenarios whose description starts so form the report's second part.
+BEYOND = 'Beyond the report'
+BEYOND_INTRO = [
+    '# Beyond the report', '',
+    'The interaction and robust schemes of Siciliano et al. ch. 8–9 that the report does not '
+    'run: impedance (9.3), admittance (9.4, the scheme of ros2_control\'s admittance_controller), '
+    'hybrid force/motion (9.7) and Slotine–Li adaptive control (8.5.4), and a controller that '
+    'runs on a model other than the plant\'s (an unknown payload): inverse dynamics stops at '
+    'the steady error theory predicts, adaptive control drives it to zero. Same machinery as '
+    'above: separate processes, lockstep, a rosbag2 bag per run, theory beside measurement.', '']
+
+
 def _fmt(v, nd: int = 4) -> str:
     if isinstance(v, (list, tuple, np.ndarray)):
         return '(' + ', '.join(_fmt(x, nd) for x in v) + ')'
@@ -114,9 +126,13 @@ def main(argv=None) -> int:
     if args.only:
         paths = [p for p in paths if load_scenario(p).name in args.only]
     failures = []
+    beyond = False
     for k, path in enumerate(paths, start=2):
         try:
             scenario = load_scenario(path)
+            if not beyond and scenario.description.startswith(BEYOND):
+                beyond = True
+                report += BEYOND_INTRO
             print(f'[demo] ({k - 1}/{len(paths)}) {scenario.name}', flush=True)
             run_dir = out / scenario.name
             result = run(scenario, run_dir, overwrite=True)

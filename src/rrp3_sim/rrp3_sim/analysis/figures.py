@@ -77,3 +77,28 @@ def errors(path: Path, title: str, t, e, task: bool) -> Path:
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
+
+
+def parameter_estimate(path: Path, title: str, t, estimate, true=None) -> Path:
+    """The adaptive law's estimate pi^(t) - pi^(0), one panel per link (its ten
+    inertial parameters); true: the plant's pi - pi^(0), dashed, when known."""
+    from rrp3_description.regressor import PARAMETER_NAMES, PARAMETERS_PER_LINK
+    plt = _plt()
+    links = estimate.shape[1] // PARAMETERS_PER_LINK
+    fig, axs = plt.subplots(links, 1, sharex=True, figsize=(8, 2.6 * links),
+                            constrained_layout=True)
+    fig.suptitle(f'{title}: parameter estimate, change from the controller\'s model')
+    change = estimate - estimate[0]
+    for i, ax in enumerate(np.atleast_1d(axs)):
+        for j, name in enumerate(PARAMETER_NAMES):
+            k = i * PARAMETERS_PER_LINK + j
+            line, = ax.plot(t, change[:, k], label=name)
+            if true is not None and abs(true[k]) > 1e-12:
+                ax.axhline(true[k], color=line.get_color(), ls='--', lw=0.8)
+        ax.set_ylabel(f'link {i + 1} [kg, kg m, kg m²]')
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc='upper left', fontsize=7, ncol=5)
+    np.atleast_1d(axs)[-1].set_xlabel('time [s] (dashed: the plant\'s true change)')
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path

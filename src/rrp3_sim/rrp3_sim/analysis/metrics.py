@@ -43,6 +43,19 @@ def overshoot_percent(x: np.ndarray, x_final: np.ndarray | None = None) -> np.nd
     return out
 
 
+def damped_period(t: np.ndarray, x: np.ndarray, x_final: float) -> float:
+    """The damped period [s] of a step response x (N,) about its final value:
+    twice the time between its first two crossings of x_final (zeros of
+    exp(-zeta w t) sin(w_d t + phi) are pi / w_d apart; later crossings drown
+    in rounding). NaN with fewer than two crossings."""
+    s = np.sign(x - x_final)
+    k = np.nonzero(s[1:] * s[:-1] < 0)[0][:2]
+    if len(k) < 2:
+        return float('nan')
+    tc = t[k] + (t[k + 1] - t[k]) * (x_final - x[k]) / (x[k + 1] - x[k])   # interpolated
+    return float(2.0 * (tc[1] - tc[0]))
+
+
 def steady(x: np.ndarray, fraction: float = 0.1) -> np.ndarray:
     """Mean over the last `fraction` of the samples."""
     k = max(1, int(len(x) * fraction))

@@ -24,10 +24,28 @@ def _round(x, nd=6):
     return x
 
 
+def _plant_model(scenario):
+    """The simulator's robot of the scenario (its file and payload), else the packaged one."""
+    if scenario is None:
+        return load_robot()
+    from rrp3_controllers.validation import robot_model
+    s = scenario.simulator
+    return robot_model(s['robot_description_file'], s['payload_mass'])
+
+
+def _true_change(plant, initial):
+    """The plant's inertial parameters minus the estimate's start, or None (unknown plant)."""
+    from rrp3_description import inertial_parameters
+    try:
+        return inertial_parameters(plant) - initial
+    except ValueError:          # a plant with rotors has no regressor parameters
+        return None
+
+
 def analyze_bag(bag_path: Path, fig_dir: Path, scenario=None) -> dict:
     """Metrics of a bag (and its figures in fig_dir). BagError if it can't be read."""
     bag = read_bag(bag_path)
-    robot = load_robot()
+    robot = _plant_model(scenario)
     js = joint_states(bag)
     cs = controller_state(bag)
     w = wrench(bag)
@@ -68,6 +86,11 @@ def analyze_bag(bag_path: Path, fig_dir: Path, scenario=None) -> dict:
             fm = cs['force_measured'][cs['force_valid']]
             out['force'] = {'desired': fd[-1], 'steady': metrics.steady(fm),
                             'steady_error': fd[-1] - metrics.steady(fm)}
+    if cs is not None and cs['parameter_estimate'].shape[1] > 0:
+        pe = cs['parameter_estimate']
+        out['parameter_estimate'] = {'initial': pe[0], 'final': pe[-1]}
+        figs.append(figures.parameter_estimate(fig_dir / 'parameters.png', title, cs.t, pe,
+                                               _true_change(robot, pe[0]) if scenario else None))
     if w is not None and np.any(w['force'] != 0.0):
         out.setdefault('force', {})['steady_measured'] = metrics.steady(w['force'])
         out['force']['peak_norm'] = float(np.max(np.linalg.norm(w['force'], axis=1)))

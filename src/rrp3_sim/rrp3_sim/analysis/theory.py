@@ -31,6 +31,15 @@ class Prediction:
         return out
 
 
+def _mismatch(scenario) -> bool:
+    """Whether the controller's model differs from the plant's (B, g at a few states)."""
+    believed, actual = _models(scenario)
+    u = np.random.default_rng(0).uniform(0.0, 1.0, (8, believed.n))
+    qs = believed.lower + u * (believed.upper - believed.lower)
+    return not (np.allclose(believed.mass_matrix(qs), actual.mass_matrix(qs))
+                and np.allclose(believed.gravity(qs), actual.gravity(qs)))
+
+
 def _final_measurement(m, cs, w):
     return None if cs is None else cs['measurement'][-1]
 
@@ -53,14 +62,84 @@ def compliance_equilibrium(kp_matrix: np.ndarray, x_d, x_r, n, k: float):
     return x_e, kw @ (x_r - x_e)
 
 
+def second_order_step(md: float, kd: float, kp: float):
+    """(overshoot fraction, damped period [s]) of M_d s'' + K_D s' + K_P s = K_P step
+    (underdamped): exp(-zeta pi / sqrt(1 - zeta^2)), 2 pi / (w_n sqrt(1 - zeta^2))."""
+    wn = np.sqrt(kp / md)
+    zeta = kd / (2.0 * np.sqrt(kp * md))
+    if zeta >= 1.0:
+        return 0.0, float('nan')
+    root = np.sqrt(1.0 - zeta * zeta)
+    return float(np.exp(-zeta * np.pi / root)), float(2.0 * np.pi / (wn * root))
+
+
+def inverse_dynamics_steady_error(believed, actual, q_d, kp, iterations: int = 100):
+    """The rest error e = q_d - q of joint_inverse_dynamics on a wrong model: at rest
+    B^(q) K_P e + g^(q) = g(q), so e = K_P^-1 B^^-1(q) (g(q) - g^(q)) at q = q_d - e
+    (fixed point; at the target to first order). believed/actual: the two Robots."""
+    q_d, kp = np.asarray(q_d, dtype=float), np.asarray(kp, dtype=float)
+    e = np.zeros_like(q_d)
+    for _ in range(iterations):
+        q = q_d - e
+        e = np.linalg.solve(believed.mass_matrix(q), actual.gravity(q) - believed.gravity(q)) / kp
+    return e
+
+
+def _models(scenario):
+    """(the controller's model, the plant's model) of a scenario."""
+    from rrp3_controllers.validation import robot_model
+    c, s = scenario.controller, scenario.simulator
+    return (robot_model(c['robot_description_file'], c['payload_mass']),
+            robot_model(s['robot_description_file'], s['payload_mass']))
+
+
+def _final_error(m, cs, w):
+    return None if cs is None else cs['error'][-1]
+
+
+def _stepped_axis(cs):
+    move = cs['reference'][-1] - cs['measurement'][0]
+    return int(np.argmax(np.abs(move)))
+
+
+def _overshoot(m, cs, w):
+    if cs is None:
+        return None
+    k = _stepped_axis(cs)
+    return m['error']['overshoot_percent'][k] / 100.0
+
+
+def _period(m, cs, w):
+    if cs is None:
+        return None
+    from .metrics import damped_period
+    k = _stepped_axis(cs)
+    return damped_period(cs.t, cs['measurement'][:, k], cs['reference'][-1, k])
+
+
 def predict(scenario, robot) -> Prediction | None:
     """The prediction for the scenario's law, or None where theory gives none here."""
     law = scenario.law
     c = scenario.controller
     p = Prediction()
-    if law in ('joint_pd_gravity', 'joint_inverse_dynamics'):
-        p.rows.append(('steady joint position [rad, m, rad] = q_desired', c['q_desired'],
+    mismatch = law in ('joint_inverse_dynamics', 'adaptive') and _mismatch(scenario)
+    if law == 'joint_inverse_dynamics' and mismatch:
+        e = inverse_dynamics_steady_error(*_models(scenario), c['q_desired'], c['kp'])
+        p.rows.append(('steady error on a wrong model e = K_P^-1 B^^-1 (g - g^) at q_d - e '
+                       '[rad, m, rad]', e, _final_error, 0.05))
+        return p
+    if law in ('joint_pd_gravity', 'joint_inverse_dynamics', 'adaptive'):
+        what = ' (adaptive, on a wrong model)' if law == 'adaptive' and mismatch else ''
+        p.rows.append((f'steady joint position [rad, m, rad] = q_desired{what}', c['q_desired'],
                        _final_measurement, 1e-3))
+        return p
+    if law == 'impedance' and not scenario.simulator.get('wall.enabled'):
+        md, kd, kp = (float(np.asarray(c[k], dtype=float)[0]) for k in ('md', 'kd', 'kp'))
+        overshoot, period = second_order_step(md, kd, kp)
+        p.rows.append(('free-space step: overshoot exp(-zeta pi / sqrt(1 - zeta^2)) (axis x)',
+                       overshoot, _overshoot, 0.05))
+        p.rows.append(('free-space step: damped period 2 pi / (w_n sqrt(1 - zeta^2)) [s]',
+                       period, _period, 0.05))
         return p
     if law in ('operational_pd_gravity', 'operational_inverse_dynamics'):
         from rrp3_description import UnreachableError
@@ -83,9 +162,9 @@ def predict(scenario, robot) -> Prediction | None:
     if not scenario.simulator.get('wall.enabled'):
         return None
     x_r, n, k = _wall(scenario.simulator)
-    if law == 'compliance':
+    if law in ('compliance', 'impedance', 'admittance'):
         kp = np.diag(np.asarray(c['kp'], dtype=float))
-        if c['compliance_mode'] == 'active':
+        if law == 'compliance' and c['compliance_mode'] == 'active':
             r_d = np.asarray(c['orientation_desired'], dtype=float).reshape(3, 3)
             kp = r_d @ kp @ r_d.T
         x_e, f_e = compliance_equilibrium(kp, c['x_desired'], x_r, n, k)
@@ -99,6 +178,17 @@ def predict(scenario, robot) -> Prediction | None:
         err = (float(f_d @ n) - k * float((x_r - np.asarray(c['x_desired'])) @ n)) / (1.0 + kf * k)
         p.rows.append(('steady force with C_F = K_F: f_d - err n, err = (f_d.n - K (x_r - x_d).n) '
                        '/ (1 + K_F K) [N]', f_d - err * n, _steady_force, 0.01))
+        return p
+    if law == 'hybrid_force_motion':
+        from rrp3_controllers.laws.interaction import unit_normal
+        normal = unit_normal(np.asarray(c['constraint_normal'], dtype=float), f_d)
+        p.rows.append(('steady force along the constraint normal = f_desired.n n [N]',
+                       float(f_d @ normal) * normal, _steady_force, 0.01))
+        plane = np.eye(3) - np.outer(n, n)
+        x = plane @ np.asarray(c['x_desired'], dtype=float) + n * (float(x_r @ n)
+                                                                   - float(f_d @ n) / k)
+        p.rows.append(('steady position: x_d in the plane, x_r.n - f_d.n / K along n [m]', x,
+                       _final_measurement, 0.01))
         return p
     if law in ('force_inner_position', 'force_inner_velocity', 'parallel_force_position'):
         p.rows.append(('steady force = f_desired (integral action / velocity loop) [N]', f_d,
