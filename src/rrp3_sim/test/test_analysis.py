@@ -30,3 +30,38 @@ def test_rms_final_steady_peak():
     x = np.arange(100.0)[:, None] * np.ones((1, 3))
     np.testing.assert_allclose(metrics.steady(x), [94.5] * 3)
     np.testing.assert_allclose(metrics.peak_abs(-x), [99.0] * 3)
+
+
+def test_damped_period_of_a_damped_oscillation():
+    from rrp3_sim.analysis.metrics import damped_period
+    t = np.arange(0.0, 3.0, 1e-3)
+    wd, zeta_wn = 2.0 * np.pi / 0.4, 3.0
+    x = 1.0 - np.exp(-zeta_wn * t) * np.cos(wd * t)
+    assert damped_period(t, x, 1.0) == pytest.approx(0.4, rel=1e-3)
+    assert np.isnan(damped_period(t, 1.0 - np.exp(-t), 1.0))       # no oscillation
+
+
+def test_theory_rows_of_the_beyond_the_report_scenarios():
+    """Each new shipped scenario has theory rows, computed from its parameters."""
+    from rrp3_description import load_robot
+    from rrp3_sim.analysis.theory import inverse_dynamics_steady_error, predict
+    from rrp3_sim.scenario import load_scenario, shipped_scenarios
+    robot = load_robot()
+    scenarios = {s.name: s for s in map(load_scenario, shipped_scenarios())}
+    for name in ('impedance', 'admittance', 'hybrid_force_motion',
+                 'joint_inverse_dynamics_payload', 'adaptive_payload'):
+        assert predict(scenarios[name], robot).rows, name
+    jid = scenarios['joint_inverse_dynamics_payload']
+    (quantity, e, _, tol), = predict(jid, robot).rows
+    assert 'wrong model' in quantity and tol == 0.05
+    heavy = robot.with_payload(jid.simulator['payload_mass'])
+    np.testing.assert_allclose(e, inverse_dynamics_steady_error(robot, heavy,
+                                                                jid.controller['q_desired'],
+                                                                jid.controller['kp']))
+    # At the fixed point: B^(q) K_P e = g(q) - g^(q) at q = q_d - e.
+    q = np.asarray(jid.controller['q_desired']) - e
+    np.testing.assert_allclose(robot.mass_matrix(q) @ (np.asarray(jid.controller['kp']) * e),
+                               heavy.gravity(q) - robot.gravity(q), atol=1e-9)
+    # The same law on the exact model predicts q_desired.
+    exact = scenarios['joint_inverse_dynamics']
+    assert 'q_desired' in predict(exact, robot).rows[0][0]

@@ -35,6 +35,13 @@ BASE = {'duration': 1.0, 'controller': {'controller': 'joint_pd_gravity'}}
     ({'controller': {'controller': 'joint_pd_gravity', 'kd': [1.0, 2.0]}}, 'controller',
      'kd must have 3 values'),
     ({'record': ['joint_states']}, 'record', 'absolute topic names'),
+    ({'simulator': {'payload_mass': -1.0}}, 'simulator', 'payload_mass must be >= 0'),
+    ({'controller': {'controller': 'adaptive', 'payload_mass': float('nan')}}, 'controller',
+     'payload_mass must be finite'),
+    ({'controller': {'controller': 'adaptive', 'robot_description_file': '/nonexistent.yaml'}},
+     'controller', 'robot_description_file: /nonexistent.yaml: cannot read'),
+    ({'controller': {'controller': 'hybrid_force_motion', 'f_desired': [0.0, 0.0, 0.0]}},
+     'controller', 'constraint_normal is (0, 0, 0) and so is f_desired'),
 ])
 def test_bad_scenarios_name_file_key_and_expectation(tmp_path, change, key, expected):
     doc = {**BASE, **change}
