@@ -1,5 +1,5 @@
 """The dynamics linear in the inertial parameters: the regressor of Slotine-Li
-adaptive control (Siciliano et al. sec. 7.2.1, eq. 7.81; sec. 8.5.4).
+adaptive control (Siciliano et al. sec. 7.2.1; sec. 8.5.4).
 
 Each link k contributes ten parameters, in its own DH frame k (the frame the
 robot.yaml com and inertia are given in):
@@ -84,10 +84,11 @@ def _axpy(*terms):
 def _newton_euler_regressor(robot, T, v, a, gravity: bool) -> np.ndarray:
     """Y_NE (n x 10 n) at the frames T of q: Y_NE pi = B a + C(q, v) v (+ g).
 
-    Forward recursion in base_link (Siciliano eqs. 7.107-7.109 written in the
-    base frame), then per link its wrench about its frame origin as a linear
-    map of pi_k (the Newton and Euler equations, 7.110-7.111), projected on
-    the axes of the joints that carry it.
+    Forward recursion of the velocities and accelerations in base_link (the
+    Newton-Euler recursion of Siciliano sec. 7.5, written in the base frame),
+    then per link its wrench about its frame origin as a linear map of pi_k
+    (the Newton and Euler equations), projected on the axes of the joints
+    that carry it.
     """
     n = robot.n
     Y = np.zeros((n, PARAMETERS_PER_LINK * n))

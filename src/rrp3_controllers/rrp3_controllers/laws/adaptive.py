@@ -16,11 +16,11 @@ from .task import clip_effort
 
 
 class Adaptive(ControlLaw):
-    """Slotine-Li adaptive control (Siciliano sec. 8.5.4, eqs. 8.92-8.99).
+    """Slotine-Li adaptive control in joint space (Siciliano et al. sec. 8.5.4).
 
     q'_r = q'_d + Lambda q~,  q''_r = q''_d + Lambda q~',  sigma = q'_r - q' = q~' + Lambda q~,
-    u = Y(q, q', q'_r, q''_r) pi^ + K_D sigma + F(q')                  (eq. 8.96)
-    pi^' = K_pi^-1 Y^T sigma                                           (eq. 8.99)
+    u = Y(q, q', q'_r, q''_r) pi^ + K_D sigma + F(q')       (the control law)
+    pi^' = K_pi^-1 Y^T sigma                                (the adaptation law)
 
     Y is the regressor of rrp3_description (Y pi = B q''_r + C q'_r + g, the
     dynamics linear in the ten inertial parameters of each link: mass, first

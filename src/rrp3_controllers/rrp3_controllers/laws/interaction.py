@@ -12,9 +12,9 @@ Against an elastic wall of stiffness K, rest position x_r and normal n,
 impedance and admittance come to rest where K_P (x_d - x_e) = -f =
 -K n n^T (x_r - x_e), i.e. along n
 
-    x_e = (K_P + K)^-1 (K_P x_d + K x_r)          (Siciliano eq. 9.3's springs in series)
+    x_e = (K_P + K)^-1 (K_P x_d + K x_r)          (springs in series)
 
-and x_e = x_d in the wall's plane.
+and x_e = x_d in the wall's plane (the equilibrium of eq. 9.3's passive compliance).
 """
 from __future__ import annotations
 
@@ -30,13 +30,13 @@ from .task import TaskSpaceLaw, diagonal_gains, task_kinematics
 
 
 class Impedance(TaskSpaceLaw):
-    """Active impedance control with force measurement (Siciliano sec. 9.3, eqs. 9.30-9.31).
+    """Active impedance control with force measurement (Siciliano et al. sec. 9.3).
 
     u = B y + n + J^T f_e,
     y = J^-1 (x''_d + M_d^-1 (K_D x~' + K_P x~ - h_A) - J' q'),  x~ = x_d - x_e,
 
     so that the closed loop is the impedance
-        M_d x~'' + K_D x~' + K_P x~ = h_A = -f              (eq. 9.31)
+        M_d x~'' + K_D x~' + K_P x~ = h_A = -f              (the impedance of sec. 9.3)
     per base-frame axis (f the measured force, sensor convention). In free
     space a step of x_desired gives a second-order response with
     w_n = sqrt(K_P / M_d), zeta = K_D / (2 sqrt(K_P M_d)): overshoot
@@ -66,17 +66,18 @@ class Impedance(TaskSpaceLaw):
 
 
 class Admittance(TaskSpaceLaw):
-    """Admittance control: impedance control with an inner motion loop (Siciliano
-    sec. 9.4, "position-based impedance"; the scheme of ros2_control's
-    admittance_controller).
+    """Admittance control: an impedance filter and an inner motion loop (Siciliano sec. 9.4).
+
+    "Position-based impedance" with inner motion control, the scheme of
+    ros2_control's admittance_controller.
 
     The impedance filter turns the measured force into the compliant frame x_c:
-        M_d z'' + K_D z' + K_P z = h_A = -f,   z = x_d - x_c      (eq. 9.32-9.33)
+        M_d z'' + K_D z' + K_P z = h_A = -f,   z = x_d - x_c
     integrated at each measurement (semi-implicit Euler over the stamp
     difference, at most MAX_DT), from rest (x_c = x_d). An inner operational
     space motion loop tracks x_c:
         u = B y + n + J^T f_e,
-        y = J^-1 (x''_c + K_Dc (x'_c - x'_e) + K_Pc (x_c - x_e) - J' q')   (eq. 9.34)
+        y = J^-1 (x''_c + K_Dc (x'_c - x'_e) + K_Pc (x_c - x_e) - J' q')
     (kp_inner = K_Pc [1/s^2], kd_inner = K_Dc [1/s]), so x_e -> x_c and the
     rest position against a wall is the impedance's (module doc).
     M_d [kg], K_D [N s/m], K_P [N/m] per base-frame axis.
@@ -133,8 +134,9 @@ def unit_normal(constraint: np.ndarray, f_desired: np.ndarray) -> np.ndarray:
 
 
 class HybridForceMotion(TaskSpaceLaw):
-    """Hybrid force/motion control in a constraint frame (Siciliano sec. 9.7,
-    the compliant environment of sec. 9.7.1, eqs. 9.103-9.109 for one force axis).
+    """Hybrid force/motion control in a constraint frame (Siciliano et al. sec. 9.7).
+
+    The compliant-environment case, with one force-controlled axis.
 
     The constraint frame splits the task space: force is controlled along the
     normal n (constraint_normal, default the direction of f_desired), motion
