@@ -98,8 +98,8 @@ def test_hybrid_force_motion_presses_and_tracks_in_the_plane(ros):
     run = window(probe, states, 0.0)
     err = arr(run, 'error')                     # the published error: the motion subspace
     np.testing.assert_allclose(err @ WALL_NORMAL, 0.0, atol=1e-12)
-    contact = [s for s in run if stamp_s(s) >= 1.0]
-    assert contact and stamp_s(contact[0]) < 1.1
+    contact = [s for s in run if stamp_s(s) >= 1.0]     # the probe may join late: >= 0.5 s
+    assert len(contact) >= 500 and stamp_s(contact[-1]) >= 3.0
     fy = np.array([s.force_measured.y for s in contact])
     assert np.max(np.abs(fy - 10.0)) <= 0.1, fy.min()                 # 1 % of f_desired
 
@@ -144,6 +144,6 @@ def test_adaptive_on_the_same_wrong_model_reaches_the_target(ros, light_model):
     assert np.linalg.norm(run[-1].error) <= 1e-3, run[-1].error
     pe = arr(run, 'parameter_estimate')
     assert pe.shape == (len(run), 30)
-    np.testing.assert_allclose(pe[0], inertial_parameters(load_robot(light_model)),
-                               atol=1e-3)                              # pi^(0): the belief
-    assert np.max(np.abs(pe[-1] - pe[0])) > 1e-3                      # it adapted
+    # It adapted away from pi^(0), the belief (that pi^(0) is the belief, at
+    # t = 0, is tested in-process: the probe may join after the first states).
+    assert np.max(np.abs(pe[-1] - inertial_parameters(load_robot(light_model)))) > 1e-3
