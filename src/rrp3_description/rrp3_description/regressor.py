@@ -76,9 +76,9 @@ def _cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-def _axpy(*terms):
-    """sum of c * x over (c, x) pairs."""
-    return tuple(sum(c * x[k] for c, x in terms) for k in range(3))
+def _add(a, b, c=1.0):
+    """a + c b."""
+    return (a[0] + c * b[0], a[1] + c * b[1], a[2] + c * b[2])
 
 
 def _newton_euler_regressor(robot, T, v, a, gravity: bool) -> np.ndarray:
@@ -101,12 +101,11 @@ def _newton_euler_regressor(robot, T, v, a, gravity: bool) -> np.ndarray:
     for j in range(n):
         z, r = axes[j].tolist(), (origins[j + 1] - origins[j]).tolist()
         if revolute[j]:
-            alpha = _axpy((1.0, alpha), (a[j], z), (v[j], _cross(omega, z)))
-            omega = _axpy((1.0, omega), (v[j], z))
-            acc = _axpy((1.0, acc), (1.0, _cross(alpha, r)), (1.0, _cross(omega, _cross(omega, r))))
+            alpha = _add(_add(alpha, z, a[j]), _cross(omega, z), v[j])
+            omega = _add(omega, z, v[j])
         else:
-            acc = _axpy((1.0, acc), (a[j], z), (2.0 * v[j], _cross(omega, z)),
-                        (1.0, _cross(alpha, r)), (1.0, _cross(omega, _cross(omega, r))))
+            acc = _add(_add(acc, z, a[j]), _cross(omega, z), 2.0 * v[j])
+        acc = _add(_add(acc, _cross(alpha, r)), _cross(omega, _cross(omega, r)))
         R = T[j + 1][:3, :3]
         w, dw, ab = (R.T @ np.array((omega, alpha, acc)).T).T     # in frame j+1
         Sw = _skew(w)
