@@ -63,6 +63,9 @@ def _wall_run(ros, controller, K, T):
     wrenches = probe.listen(itf.WRENCH, WrenchStamped, depth=10000)
     probe, states, _ = closed_loop(ros, controller, T, sim=wall_params(K))
     late = window(probe, states, T - 0.5)
+    # the wrenches travel on their own topic: wait for those of the states' stamps
+    probe.wait_for(lambda: wrenches and stamp_s(wrenches[-1]) >= stamp_s(late[-1]), 30,
+                   f'the wrench of t = {stamp_s(late[-1])} s')
     with probe.lock:
         f = {stamp_s(w): w.wrench.force for w in wrenches}
     forces = np.array([[f[stamp_s(s)].x, f[stamp_s(s)].y, f[stamp_s(s)].z] for s in late])
