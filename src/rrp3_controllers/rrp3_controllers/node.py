@@ -1,8 +1,8 @@
 """The controller node: one control law between /joint_states and the effort commands.
 
 Thin wrapper: it turns messages into a Measurement, calls the law selected by
-the `controller` parameter (joint-space, operational-space, compliance and
-force laws; rrp3_controllers.laws), and publishes its effort on
+the `controller` parameter (joint-space, operational-space, compliance, force,
+interaction and adaptive laws; rrp3_controllers.laws), and publishes its effort on
 /effort_controller/commands (std_msgs/Float64MultiArray, the topic and type of
 ros2_control's forward_command_controller with the effort interface) and its
 state on ~/state (rrp3_msgs/ControllerState). It answers every JointState with
@@ -17,7 +17,9 @@ environment exerts on the end-effector, like /ft_sensor/wrench. A rejected
 reference is logged with its reason and changes nothing; an accepted
 parameter change re-applies the parameters' target and f_desired (a law's
 integrator carries over). An unreachable task-space target is accepted with a
-warning that names it and the reason.
+warning that names it and the reason. Every law runs on the model the node
+believes (robot_description_file, payload_mass), which may differ from the
+plant's.
 """
 from __future__ import annotations
 
