@@ -10,6 +10,10 @@
     q_desired: [0.5, -0.1, 0.5]           # rad, m, rad: joint-space target
     x_desired: [0.4, -0.45, 0.15]         # m, base_link: end-effector target (reachable:
                                           #   q = (0, -0.09, 0); on the default wall's plane)
+    # Before the first answer: wait until each listed publisher has matched this
+    # many subscribers (TOPIC=N; [""] = none): the simulator's command
+    # subscription, plus a recorder's (the runner sets them).
+    expected_subscribers: ["/effort_controller/commands=1"]   # (read-only)
     trajectory_duration: 0.0              # s; > 0: quintic from the first measured state to the target
     f_desired: [0.0, 10.0, 0.0]           # N, base_link, force laws: the environment's force on
                                           #   the end-effector (10 N against the default wall,

@@ -6,7 +6,12 @@ force laws; rrp3_controllers.laws), and publishes its effort on
 /effort_controller/commands (std_msgs/Float64MultiArray, the topic and type of
 ros2_control's forward_command_controller with the effort interface) and its
 state on ~/state (rrp3_msgs/ControllerState). It answers every JointState with
-one command, tagged with that state's stamp (README, "Lockstep protocol").
+one command, tagged with that state's stamp (README, "Lockstep protocol"),
+once its publishers have matched their expected subscribers. It subscribes
+with depth 1: a late controller answers the latest state, never a queue of
+old ones. A stamp earlier than the last one (a restarted simulator, a clock
+jump back) restarts the reference and the law's integrators from the measured
+state.
 
 References: a joint-space law's target is q_desired (or ~/reference), a
 task-space law's the end-effector position x_desired (or ~/position_reference,
@@ -36,14 +41,19 @@ from rrp3_description.resources import load_parameter_defaults, share_file
 
 from . import validation as v
 from .laws import JOINT, LAWS, TASK, ControlLaw, Measurement
-from .ros_params import (ParamSpec, ValidatedParameters, final_log, flush_publishers,
-                         help_text, print_help_if_asked, run_node, spin_until_shutdown)
+from .ros_params import (ParamSpec, SubscriberGate, ValidatedParameters, final_log,
+                         flush_publishers, help_text, parse_expected_subscribers,
+                         print_help_if_asked, run_node, spin_until_shutdown)
 from .trajectory import Constant, point_to_point
 from .validation import ParameterValueError
 
 #: Parameters every law shares.
 COMMON_SPECS = (
     ParamSpec('controller', 'The control law: ' + ', '.join(LAWS) + '.', read_only=True),
+    ParamSpec('expected_subscribers', 'Before the first answer, wait until each listed publisher '
+              'has matched this many subscribers: entries TOPIC=N, TOPIC one of '
+              f'{itf.EFFORT_COMMANDS}, /{itf.CONTROLLER_NODE}/state (e.g. '
+              f'{itf.EFFORT_COMMANDS}=2 for a simulator and a recorder).', read_only=True),
     ParamSpec('trajectory_duration', 'Seconds of a quintic move from the first measured state '
               '(or the state at a change of target) to the target, in the law\'s space; '
               '0 = a step.'),
@@ -136,17 +146,22 @@ class ControllerNode:
         self._warn_target(self.params.settings)
 
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        # The control path keeps the latest measurement only (README, "Interfaces").
+        latest = QoSProfile(depth=itf.CONTROL_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         out_qos = QoSProfile(depth=itf.PUBLISHER_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         self.pub_cmd = self.node.create_publisher(Float64MultiArray, itf.EFFORT_COMMANDS, out_qos)
         self.pub_state = self.node.create_publisher(ControllerState, itf.CONTROLLER_STATE, out_qos)
+        self.gate = SubscriberGate({self.pub_cmd.topic_name: self.pub_cmd,
+                                    self.pub_state.topic_name: self.pub_state},
+                                   self.params.settings['expected_subscribers'], self.log)
         # The wrench subscription is created first: when a wrench and the
         # JointState of the same step are both waiting, the wrench is taken first.
         self.wrenches: OrderedDict[int, np.ndarray] = OrderedDict()
         self.synced = False           # wrench stamps equal joint-state stamps (simulation)
         self.pending = None           # a JointState waiting for the wrench of its stamp
         if self.law_cls.needs_force:
-            self.node.create_subscription(WrenchStamped, itf.WRENCH, self._on_wrench, qos)
-        self.node.create_subscription(JointState, itf.JOINT_STATES, self._on_joint_state, qos)
+            self.node.create_subscription(WrenchStamped, itf.WRENCH, self._on_wrench, latest)
+        self.node.create_subscription(JointState, itf.JOINT_STATES, self._on_joint_state, latest)
         self.node.create_subscription(JointTrajectoryPoint, itf.JOINT_REFERENCE,
                                       self._on_joint_reference, qos)
         self.node.create_subscription(PointStamped, itf.POSITION_REFERENCE,
@@ -161,8 +176,8 @@ class ControllerNode:
         self._cmd.layout.dim = [self._cmd_dim]
         self._state_msg = ControllerState()
         self.index: Optional[list[int]] = None     # joint order of incoming JointStates
-        self.t_last: Optional[float] = None
-        self.q_last: Optional[np.ndarray] = None
+        self.t_last_ns = -1               # stamp of the last joint state (a jump back restarts)
+        self.wrench_last_ns = -1
         self.restart_trajectory = True
         self.rejected = 0
         self._last_log: dict[str, float] = {}
@@ -177,6 +192,9 @@ class ControllerNode:
         target = v.vector(self.target_name, p[self.target_name], self.n)
         return {
             'law': law,
+            'expected_subscribers': parse_expected_subscribers(
+                'expected_subscribers', p['expected_subscribers'],
+                (itf.EFFORT_COMMANDS, f'/{itf.CONTROLLER_NODE}/state')),
             'target': target,
             'warning': law.check_target(target),
             'trajectory_duration': v.scalar('trajectory_duration', p['trajectory_duration'],
@@ -283,12 +301,15 @@ class ControllerNode:
 
     # -- measurements ----------------------------------------------------
     def _on_wrench(self, msg) -> None:
+        stamp = itf.stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+        if stamp < self.wrench_last_ns:
+            self.wrenches.clear()         # time jumped back: the old run's wrenches are void
+        self.wrench_last_ns = stamp
         f = msg.wrench.force
         force = np.array((f.x, f.y, f.z))
         if not np.all(np.isfinite(force)):
             self._reject('wrench', f'non-finite force {force.tolist()}')
             return
-        stamp = itf.stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
         self.wrenches[stamp] = force
         while len(self.wrenches) > 64:
             self.wrenches.popitem(last=False)
@@ -322,13 +343,26 @@ class ControllerNode:
         return next(reversed(self.wrenches.values()))
 
     def _on_joint_state(self, msg) -> None:
+        if not self.gate.ready():
+            return                      # the start guarantee: not before our listeners match
+        stamp = itf.stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
+        if stamp < self.t_last_ns:
+            self._time_jumped_back(stamp)
+        self.t_last_ns = stamp
         force = None
         if self.law_cls.needs_force:
-            stamp = itf.stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
             force = self._force_for(stamp, msg)
             if force is None:
                 return
         self._control(msg, force)
+
+    def _time_jumped_back(self, stamp: int) -> None:
+        self.log.warning(f'time jumped back from t = {self.t_last_ns * 1e-9:.3f} s to '
+                         f'{stamp * 1e-9:.3f} s (a restarted simulator?): restarting the '
+                         'reference and the integrators from the measured state')
+        self.law.reset()
+        self.restart_trajectory = True
+        self.pending = None
 
     def _control(self, msg, force) -> None:
         idx = self._joint_index(msg.name)

@@ -119,40 +119,137 @@ class ValidatedParameters(Generic[T]):
 #: runner's profile), plus a margin.
 SIGNAL_FLUSH_S = 3.5
 
+#: The signals received so far (SIGINT/SIGTERM), appended by the handler of
+#: install_stop_signals. The handler only records: the spin loops look at it
+#: at their next wake-up (running()), so a signal never interrupts rclpy in
+#: the middle of a call such as take_message.
+_signals: list[int] = []
+
+
+def _record_signal(signum, frame) -> None:
+    _signals.append(signum)
+
+
+def install_stop_signals(args=None) -> None:
+    """rclpy.init without rclpy's signal handlers; SIGINT and SIGTERM only ask
+    the node's loop to stop (stop_requested()), with the context still up so
+    that the node can drain and flush before it goes."""
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _record_signal)
+
+
+def stop_requested() -> int:
+    """How many stop signals arrived (0 = none): truthy once asked to stop."""
+    return len(_signals)
+
+
+def running() -> bool:
+    """The spin loops' condition: the context is up and no stop was asked."""
+    import rclpy
+    return rclpy.ok() and not _signals
+
+
+def drain(executor, limit: int = 64) -> None:
+    """Run the callbacks that are ready now, without waiting (at most limit):
+    a late loop catches up on everything pending at once, where spin_once
+    would take one callback per call."""
+    from rclpy.executors import ShutdownException, TimeoutException
+    for _ in range(limit):
+        try:
+            handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0.0)
+        except (TimeoutException, ShutdownException):
+            return
+        handler()
+        if handler.exception() is not None:
+            raise handler.exception()
+
 
 def flush_publishers(publishers, timeout_s: float) -> None:
     """Wait, timeout_s in all at most, until every reliable subscriber of
-    these publishers acknowledged what they published."""
+    these publishers acknowledged what they published. A stop signal that
+    arrives meanwhile ends the wait."""
     from rclpy.duration import Duration
     end = time.monotonic() + timeout_s
+    signals = len(_signals)
     for pub in publishers:
-        pub.wait_for_all_acked(Duration(seconds=max(end - time.monotonic(), 0.0)))
+        while not pub.wait_for_all_acked(Duration(seconds=min(0.05, max(end - time.monotonic(), 0.0)))):
+            if time.monotonic() >= end or len(_signals) > signals:
+                return
 
 
-def _interrupt(signum, frame) -> None:
-    raise KeyboardInterrupt(f'signal {signum}')
+def parse_expected_subscribers(name: str, entries, topics: Iterable[str]) -> dict[str, int]:
+    """``['TOPIC=N', ...]`` -> {topic: N}; topics are the node's published ones."""
+    topics = tuple(topics)
+    out: dict[str, int] = {}
+    for e in entries:
+        if e == '':
+            continue
+        topic, eq, count = str(e).partition('=')
+        if topic not in topics:
+            raise ParameterValueError(
+                f'{name}: {e!r} names no topic this node publishes; valid: {", ".join(topics)} '
+                '(entries are TOPIC=N)')
+        if not eq or not count.isdigit():
+            raise ParameterValueError(f'{name}: {e!r} must be TOPIC=N with N an integer >= 0')
+        out[topic] = int(count)
+    return out
+
+
+class SubscriberGate:
+    """The start guarantee (README, "Lockstep protocol"): a node publishes its
+    first message only once each of its publishers has matched the
+    subscribers it expects (``expected_subscribers``). Matching is the
+    publisher's own count of matched readers, so a listener counted here
+    receives everything published from then on (reliable, in order)."""
+
+    def __init__(self, publishers: dict, expected: dict[str, int], log) -> None:
+        self._checks = [(t, publishers[t], n) for t, n in expected.items() if n > 0]
+        self._log = log
+        self._since = time.monotonic()
+        self._last_log = self._since
+        self.open = not self._checks
+
+    def missing(self) -> list[str]:
+        return [f'{t} {c}/{n}' for t, pub, n in self._checks
+                if (c := pub.get_subscription_count()) < n]
+
+    def ready(self) -> bool:
+        """True once every expected subscriber is matched (then stays true);
+        says every 5 s what it still waits for."""
+        if self.open:
+            return True
+        missing = self.missing()
+        if not missing:
+            self.open = True
+            return True
+        now = time.monotonic()
+        if now - self._last_log >= 5.0:
+            self._last_log = now
+            self._log.info(f'waiting {now - self._since:.0f} s for the expected subscribers '
+                           f'(expected_subscribers): {", ".join(missing)} matched')
+        return False
 
 
 def run_node(make_node: Callable[[], object], spin: Callable[[object], None],
              args=None) -> int:
     """rclpy.init, make the node, spin it; a clean exit on Ctrl-C or SIGTERM.
 
-    The signals raise KeyboardInterrupt in the spin loop while the context is
-    still up (rclpy's own handler would shut it down first), so that a node
-    with a ``flush(timeout_s)`` hands its last messages over to its reliable
-    subscribers (a recorder) before it goes, SIGNAL_FLUSH_S at most. A second
-    signal skips the flush.
-    ``spin`` must wake up now and then (spin_once with a timeout) for the
-    signal to be seen. An invalid parameter at start is printed with its
-    reason and gives exit status 2.
+    A signal only asks to stop (install_stop_signals): ``spin`` must loop on
+    running() and wake up now and then (spin_once with a timeout) to see it.
+    Then a node with a ``flush(timeout_s)`` hands its last messages over to
+    its reliable subscribers (a recorder) before it goes, SIGNAL_FLUSH_S at
+    most (a second signal skips it), closes (its summary) and exits 0. An
+    invalid parameter at start is printed with its reason and gives exit
+    status 2.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
-    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, _interrupt)
+    install_stop_signals(args)
     node = None
     code = 0
     try:
@@ -161,16 +258,13 @@ def run_node(make_node: Callable[[], object], spin: Callable[[object], None],
     except ParameterValueError as e:
         print(f'[ERROR] invalid parameter: {e}', file=sys.stderr, flush=True)
         code = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
         if node is not None:
-            try:
-                flush = getattr(node, 'flush', None)
-                if flush is not None and rclpy.ok():
-                    flush(SIGNAL_FLUSH_S)
-            except KeyboardInterrupt:
-                pass
+            flush = getattr(node, 'flush', None)
+            if flush is not None and stop_requested() < 2 and rclpy.ok():
+                flush(SIGNAL_FLUSH_S)
             close = getattr(node, 'close', None)
             if close is not None:
                 close()
@@ -181,13 +275,12 @@ def run_node(make_node: Callable[[], object], spin: Callable[[object], None],
 
 
 def spin_until_shutdown(node, period_s: float = 0.1) -> None:
-    """Spin node until the context shuts down, waking every period_s at the
-    latest (so that run_node's signal handling is seen)."""
-    import rclpy
+    """Spin node until the context shuts down or a stop signal arrives,
+    waking every period_s at the latest (so that the signal is seen)."""
     from rclpy.executors import SingleThreadedExecutor
     ex = SingleThreadedExecutor()
     ex.add_node(node)
-    while rclpy.ok():
+    while running():
         ex.spin_once(timeout_sec=period_s)
 
 

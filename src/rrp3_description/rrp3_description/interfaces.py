@@ -81,3 +81,9 @@ def parse_tag(label: str) -> Optional[int]:
 #: subscriber that falls behind by up to this many messages (10 s at 1 kHz),
 #: such as the recorder on a busy machine, still receives every message.
 PUBLISHER_DEPTH = 10000
+#: History depth of the control path's subscriptions (the simulator's
+#: commands, the controller's joint states and wrenches): reliable, keep-last
+#: 1, so a late loop acts on the latest value and never on a queue of old
+#: ones (ros2_control's realtime buffers hold one value too). A reliable
+#: depth-1 reader matches any reliable publisher, whatever its depth.
+CONTROL_DEPTH = 1

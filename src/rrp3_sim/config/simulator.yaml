@@ -13,7 +13,10 @@
     end_time: 0.0                 # s of sim time: stop stepping and exit there; 0 = run until stopped
     command_timeout: 0.1          # s of sim time without a valid command -> safe effort
     lockstep_timeout: 1.0         # s of wall time waiting for an answer -> safe effort
-    min_subscribers: 1            # lockstep: /joint_states subscribers (and a command publisher) to wait for
+    # Before state 0 (both modes): wait until each listed publisher has matched
+    # this many subscribers (TOPIC=N; [""] = none). Lockstep also waits for a
+    # command publisher. The runner sets it for its controller and recorder.
+    expected_subscribers: ["/joint_states=1"]   # (read-only)
     real_time_factor: 0.0         # lockstep pace: 0 = as fast as possible, 1 = real time
     safe_effort: gravity_hold     # gravity_hold (g(q) - safe_damping*qd) | zero
     safe_damping: [2.0, 20.0, 0.5]  # N m s/rad, N s/m, N m s/rad

@@ -4,8 +4,11 @@
 
 Starts the recorder, the controller and the simulator as separate processes
 (the executables users run), in an isolated ROS 2 domain unless the caller's
-environment sets ROS_DOMAIN_ID; waits for discovery; runs the scenario to its
-duration in simulation time (lockstep by default, so a rerun gives the same
+environment sets ROS_DOMAIN_ID; tells the simulator and the controller which
+subscribers to expect (expected_subscribers: the controller, the recorder and
+this runner's clock watch), so that the run starts only once all of them are
+matched and the bag holds it from t = 0; runs the scenario to its duration in
+simulation time (lockstep by default, so a rerun gives the same
 bag); stops everything, with no orphans even on Ctrl-C; then analyses the bag.
 
 DIR holds: bag/ (rosbag2, MCAP), params/ (the resolved parameters of each
@@ -54,6 +57,23 @@ class ClockWatch(BackgroundNode):
         self.t = msg.clock.sec + msg.clock.nanosec * 1e-9
 
 
+def expected_subscribers(scenario: Scenario) -> tuple[list[str], list[str]]:
+    """expected_subscribers of the simulator and of the controller in a run:
+    who listens to each of their topics (the start guarantee, README
+    "Lockstep protocol")."""
+    from rrp3_controllers.laws import LAWS
+    from rrp3_description import interfaces as itf
+    rec = set(scenario.record)
+
+    def n(topic, others):
+        return f'{topic}={others + (topic in rec)}'
+    force = int(LAWS[scenario.law].needs_force)
+    sim = [n(itf.JOINT_STATES, 1), n(itf.WRENCH, force), n(itf.EE_POSE, 0),
+           n(itf.CLOCK, 2)]                 # the controller (use_sim_time) and ClockWatch
+    ctl = [n(itf.EFFORT_COMMANDS, 1), n(f'/{itf.CONTROLLER_NODE}/state', 0)]
+    return sim, ctl
+
+
 def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool = True,
         quiet: bool = False) -> dict:
     """Run one scenario into out; returns the recorder's stats (and the metrics)."""
@@ -65,10 +85,13 @@ def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool =
                                   '(use --overwrite or another --out)')
         shutil.rmtree(out)
     (out / 'params').mkdir(parents=True, exist_ok=True)
-    sim_params = {**scenario.simulator, 'end_time': scenario.duration, 'min_subscribers': 2}
+    sim_expected, ctl_expected = expected_subscribers(scenario)
+    sim_params = {**scenario.simulator, 'end_time': scenario.duration,
+                  'expected_subscribers': sim_expected}
     files = {
         'simulator': (sim_params, 'simulator'),
-        'controller': (scenario.controller, 'controller'),
+        'controller': ({**scenario.controller, 'expected_subscribers': ctl_expected},
+                       'controller'),
         'recorder': ({'bag': str(out / 'bag'), 'storage': 'mcap', 'topics': list(scenario.record),
                       'overwrite': False, 'stats_file': str(out / 'recorder_stats.json')},
                      'recorder'),
@@ -91,22 +114,11 @@ def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool =
         def start(name):
             procs[name] = group.start(name, [executable(name), '--ros-args', '--params-file',
                                              str(out / 'params' / f'{name}.yaml')])
-        start('recorder')
-        start('controller')
-        # The simulator comes last, once the recorder and the controller are
-        # seen on the graph: it then discovers both at once, before its first state.
-        say('waiting for discovery')
-        end = time.monotonic() + CONNECT_TIMEOUT_S
-        from rrp3_description import interfaces as itf
-        while watch.node.count_subscribers(itf.JOINT_STATES) < 2 or \
-                watch.node.count_publishers(itf.EFFORT_COMMANDS) < 1:
-            _check_alive(procs)
-            if time.monotonic() > end:
-                raise ExperimentError(f'the recorder and the controller were not discovered within '
-                                      f'{CONNECT_TIMEOUT_S:g} s; see {out / "logs"}')
-            time.sleep(0.05)
-        start('simulator')
-        say('waiting for the first answered state')
+        # All at once: the simulator and the controller wait for their
+        # expected subscribers before the first state and the first answer.
+        for name in ('recorder', 'controller', 'simulator'):
+            start(name)
+        say('waiting for the nodes to match (expected_subscribers) and the first answered state')
         sim = procs['simulator']
         last = time.monotonic()
         while sim.alive():
@@ -150,13 +162,6 @@ def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool =
         result['metrics'] = analyze_run(out, scenario)
         say(f'metrics and figures in {out}')
     return result
-
-
-def _check_alive(procs) -> None:
-    for name, p in procs.items():
-        if not p.alive():
-            raise ExperimentError(f'{name} exited early (code {p.proc.returncode}):\n'
-                                  + p.output()[-2000:])
 
 
 def main(argv=None) -> int:

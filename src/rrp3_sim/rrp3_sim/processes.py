@@ -26,6 +26,9 @@ from typing import Iterable, Optional
 #: default a real robot is likely to use, so we stay clear of it).
 DOMAIN_RANGE = range(101, 0, -1)
 LEASE_DIR = Path(tempfile.gettempdir()) / 'rrp3-domains'
+#: After a stop signal the recorder takes what was published before it for
+#: this long at most (wall seconds); stop_all gives it that long before SIGTERM.
+RECORDER_DRAIN_MAX_S = 60.0
 
 
 class DomainLease:
@@ -159,7 +162,7 @@ class ProcessGroup:
                 codes[child.name] = child.stop(grace)
         for child in self.children:
             if child.name == 'recorder':
-                codes[child.name] = child.stop(grace)
+                codes[child.name] = child.stop(max(grace, RECORDER_DRAIN_MAX_S + 5.0))
         return codes
 
     def __enter__(self) -> 'ProcessGroup':

@@ -32,7 +32,7 @@ from .bag import SUITE_TOPICS
 
 TOP_KEYS = {'name', 'description', 'duration', 'simulator', 'controller', 'record'}
 #: Simulator parameters the runner sets itself.
-RUNNER_OWNED = {'end_time', 'min_subscribers'}
+RUNNER_OWNED = {'end_time', 'expected_subscribers'}
 
 
 class ScenarioError(ValueError):

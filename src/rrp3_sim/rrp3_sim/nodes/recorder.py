@@ -6,30 +6,45 @@ Float64MultiArray the stamp of its lockstep tag (else the latest /clock).
 A message repeating the previous stamp on its topic (the simulator re-sends
 its first state until a controller answers) is written once.
 
-On SIGINT or SIGTERM it drains what is still arriving, closes the bag (so it
-stays readable with every message up to the signal) and reports received
-versus written counts. It refuses to overwrite an existing bag unless
-overwrite:=true.
+It takes messages in bursts (everything pending on a topic at once, not one
+per executor wake-up), says every 5 s how far behind the publishers it is
+(now minus the source timestamp of the latest message taken), and warns when
+that exceeds 1 s. On SIGINT or SIGTERM it keeps taking until it has every
+message published before the signal (each topic has reached the signal, or
+stays quiet for 0.3 s; DRAIN_MAX_S at most, with progress), writes none
+published after it, closes the bag (readable, ending at the signal) and
+reports received versus written counts. It refuses to overwrite an existing
+bag unless overwrite:=true.
 """
 from __future__ import annotations
 
 import importlib
 import json
-import signal
+import math
 import struct
 import sys
 import time
 from datetime import datetime
 from pathlib import Path
+from typing import Optional
 
 from rrp3_controllers import validation as v
 from rrp3_controllers.ros_params import (ParamSpec, ValidatedParameters, final_log, help_text,
-                                         print_help_if_asked)
+                                         install_stop_signals, print_help_if_asked,
+                                         stop_requested)
 from rrp3_controllers.validation import ParameterValueError
 from rrp3_description import interfaces as itf
 from rrp3_description.resources import load_parameter_defaults
 
 from ..bag import STORAGES, SUITE_TOPICS, BagError, BagWriter, typestore
+from ..processes import RECORDER_DRAIN_MAX_S as DRAIN_MAX_S
+
+#: After a stop signal a topic that stays quiet this long (wall seconds)
+#: counts as drained; the whole drain takes DRAIN_MAX_S at most.
+DRAIN_QUIET_S = 0.3
+#: Lag (wall seconds behind the publishers) above which the recorder warns.
+LAG_WARN_S = 1.0
+PROGRESS_S = 5.0
 
 SPECS = (
     ParamSpec('bag', 'Output bag directory; empty = rrp3_<date>_<time> in the working directory.',
@@ -104,19 +119,23 @@ class RecorderNode:
         self.failed: dict = {}
         self.clock_ns = 0
         self._last: dict = {}
-        qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
-        # /joint_states last: discovery announces a node's endpoints in order,
-        # so a lockstep simulator that waits to see this subscription (its
-        # min_subscribers) has matched the recorder's other ones already.
-        topics = sorted(s['topics'], key=lambda t: t == itf.JOINT_STATES)
-        for topic in topics:
+        self.after_stop: dict = {}
+        self.stop_ns: Optional[int] = None      # wall time of the stop signal (source clock)
+        self.source_ns: dict = {}               # source timestamp of the latest message per topic
+        self.taken_at: dict = {}                # monotonic time it was taken
+        self.lag_ns = 0                         # of the latest message taken
+        self.max_lag_ns = 0
+        # Deep reliable history: the recorder wants every message (the nodes'
+        # expected_subscribers make a run wait until it is matched).
+        qos = QoSProfile(depth=itf.PUBLISHER_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+        for topic in s['topics']:
             typename = self._typename(topic)
             if typename is None:
                 continue
             self.bag.add_topic(topic, typename)
             self.received[topic] = self.duplicates[topic] = self.failed[topic] = 0
-            self.node.create_subscription(message_class(typename), topic,
-                                          self._callback(topic, typename), qos, raw=True)
+            self.after_stop[topic] = 0
+            self._subscribe(topic, typename, qos)
         self.log.info(f'recording {", ".join(self.received)} to {self.path} ({s["storage"]})')
 
     def _typename(self, topic: str):
@@ -135,11 +154,35 @@ class RecorderNode:
         self.log.error(f'{topic}: no publisher seen within 5 s, its type is unknown; not recorded')
         return None
 
-    def _callback(self, topic: str, typename: str):
+    def _subscribe(self, topic: str, typename: str, qos) -> None:
+        """A raw subscription whose callback takes everything pending on the
+        topic at once: the executor wakes once per burst, not once per message."""
+        handle = self._handler(topic, typename)
+        cls = message_class(typename)
+        sub = None
+
+        def burst(raw, info) -> None:
+            handle(raw, info)
+            take = sub.handle.take_message
+            while (got := take(cls, True)) is not None:
+                handle(*got)
+        sub = self.node.create_subscription(cls, topic, burst, qos, raw=True)
+
+    def _handler(self, topic: str, typename: str):
         stamp_of = _stamp_reader(typename)
         is_clock = topic == itf.CLOCK
 
-        def cb(raw) -> None:
+        def handle(raw, info) -> None:
+            src = info['source_timestamp']
+            now = time.time_ns()
+            self.source_ns[topic] = src
+            self.taken_at[topic] = time.monotonic()
+            self.lag_ns = now - src
+            if self.lag_ns > self.max_lag_ns:
+                self.max_lag_ns = self.lag_ns
+            if self.stop_ns is not None and src > self.stop_ns:
+                self.after_stop[topic] += 1          # published after the signal: not ours
+                return
             self.received[topic] += 1
             try:
                 own = stamp_of(raw)
@@ -160,12 +203,22 @@ class RecorderNode:
             except Exception as e:  # noqa: BLE001 - count, say why, keep recording
                 self.failed[topic] += 1
                 self.log.error(f'{topic}: message not written: {e}')
-        return cb
+        return handle
+
+    def progress(self) -> str:
+        return (f'recorder: {sum(self.bag.written.values())} messages written, '
+                f'{self.lag_ns * 1e-9:.3f} s behind the publishers (max {self.max_lag_ns * 1e-9:.3f} s)')
+
+    def drained(self, now: float) -> bool:
+        """After the stop: every topic has reached the signal or is quiet."""
+        return all(self.source_ns.get(t, 0) > self.stop_ns or
+                   now - self.taken_at.get(t, -math.inf) >= DRAIN_QUIET_S for t in self.received)
 
     def stats(self) -> dict:
         return {'bag': str(self.path), 'received': dict(self.received),
                 'written': dict(self.bag.written), 'duplicates_skipped': dict(self.duplicates),
-                'failed': dict(self.failed),
+                'failed': dict(self.failed), 'after_stop': dict(self.after_stop),
+                'max_lag_s': self.max_lag_ns * 1e-9,
                 'lost': sum(self.failed.values())}
 
     def close(self) -> None:
@@ -177,7 +230,9 @@ class RecorderNode:
         final_log(self.node.get_name(),
                   f'recorder: closed {self.path}: received {sum(st["received"].values())}, '
                   f'written {sum(st["written"].values())}, duplicates skipped '
-                  f'{sum(st["duplicates_skipped"].values())}, failed {st["lost"]} '
+                  f'{sum(st["duplicates_skipped"].values())}, failed {st["lost"]}, published '
+                  f'after the stop {sum(st["after_stop"].values())}, max lag '
+                  f'{st["max_lag_s"]:.3f} s '
                   f'({", ".join(f"{k}: {n}" for k, n in st["written"].items())})')
 
     def destroy_node(self) -> None:
@@ -193,16 +248,12 @@ def _help() -> str:
 def main(args=None) -> int:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
 
     argv = sys.argv if args is None else args
     print_help_if_asked(argv, _help)
-    # Our own signal handling: a signal only asks the loop to stop, so that
-    # the bag is drained and closed before the context goes away.
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda s, f: stop.append(s))
+    # A signal only asks the loop to stop, so that the bag is drained and
+    # closed before the context goes away.
+    install_stop_signals(args)
     rec = None
     code = 0
     try:
@@ -210,20 +261,27 @@ def main(args=None) -> int:
         ex = SingleThreadedExecutor()
         ex.add_node(rec.node)
         last_report = time.monotonic()
-        while not stop:
+        while not stop_requested():
             ex.spin_once(timeout_sec=0.1)
-            if time.monotonic() - last_report > 10.0:
-                last_report = time.monotonic()
-                rec.log.info(f'recorder: {sum(rec.bag.written.values())} messages written')
-        # Drain: keep taking messages until none came for 0.3 s (5 s at most).
-        end = time.monotonic() + 5.0
-        idle_since = time.monotonic()
-        count = sum(rec.received.values())
-        while time.monotonic() < end and time.monotonic() - idle_since < 0.3:
+            now = time.monotonic()
+            if now - last_report >= PROGRESS_S:
+                last_report = now
+                if rec.lag_ns > LAG_WARN_S * 1e9:
+                    rec.log.warning(rec.progress() + ': falling behind')
+                else:
+                    rec.log.info(rec.progress())
+        rec.stop_ns = time.time_ns()
+        # Drain: everything published before the signal (DRAIN_MAX_S at most).
+        start = last_report = time.monotonic()
+        while not rec.drained(time.monotonic()):
+            now = time.monotonic()
+            if now - start > DRAIN_MAX_S:
+                rec.log.error(f'stopping after {DRAIN_MAX_S:g} s of draining: ' + rec.progress())
+                break
+            if now - last_report >= 1.0:
+                last_report = now
+                rec.log.info('draining after the stop signal: ' + rec.progress())
             ex.spin_once(timeout_sec=0.05)
-            n = sum(rec.received.values())
-            if n != count:
-                count, idle_since = n, time.monotonic()
     except ParameterValueError as e:
         print(f'[ERROR] invalid parameter: {e}', file=sys.stderr, flush=True)
         code = 2

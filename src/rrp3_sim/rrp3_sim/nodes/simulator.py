@@ -5,8 +5,10 @@ rrp3_sim.plant. Publishes /joint_states, /ft_sensor/wrench, /ee_pose and
 /clock; subscribes to /effort_controller/commands. Two modes:
 
 * realtime: steps at `rate` against the wall clock and holds the latest valid
-  command (zero-order hold); a watchdog applies the safe effort when no valid
-  command came for `command_timeout` seconds of sim time.
+  command (zero-order hold). A late step first takes everything pending and
+  applies only the newest command; a command answering a state older than
+  `command_timeout` is stale and dropped. A watchdog with hysteresis applies
+  the safe effort when the held command is older than `command_timeout`.
 * lockstep: publishes the state of step k, waits for the command that answers
   it, then steps. Stepping starts only once a controller has answered; a
   controller that goes silent for `lockstep_timeout` wall seconds gets the
@@ -24,9 +26,10 @@ from typing import Optional
 import numpy as np
 
 from rrp3_controllers import validation as v
-from rrp3_controllers.ros_params import (ParamSpec, ValidatedParameters, final_log,
-                                         flush_publishers, help_text, print_help_if_asked,
-                                         run_node)
+from rrp3_controllers.ros_params import (ParamSpec, SubscriberGate, ValidatedParameters, drain,
+                                         final_log, flush_publishers, help_text,
+                                         parse_expected_subscribers, print_help_if_asked,
+                                         run_node, running)
 from rrp3_controllers.validation import ParameterValueError
 from rrp3_description import interfaces as itf
 from rrp3_description import load_robot
@@ -43,6 +46,14 @@ SAFE_EFFORTS = ('gravity_hold', 'zero')
 #: writers go (a lagging recorder gets its tail; after a signal run_node
 #: waits SIGNAL_FLUSH_S).
 END_FLUSH_S = 10.0
+#: The topics the simulator publishes (expected_subscribers names them).
+PUBLISHED = (itf.JOINT_STATES, itf.WRENCH, itf.EE_POSE, itf.CLOCK)
+#: Watchdog hysteresis: once on the safe effort, commands are applied again
+#: only when one is at most this fraction of command_timeout old.
+RECOVER_FRACTION = 0.5
+#: The watchdog's warnings come at most this often (wall seconds); the
+#: closing summary counts every episode.
+WATCHDOG_LOG_S = 5.0
 
 SPECS = (
     ParamSpec('rate', 'Integration rate [Hz]; the step is 1/rate.', read_only=True),
@@ -60,9 +71,10 @@ SPECS = (
               'the safe effort is applied (realtime mode).'),
     ParamSpec('lockstep_timeout', 'Wall seconds the lockstep simulator waits for an answer '
               'before it applies the safe effort and steps on.'),
-    ParamSpec('min_subscribers', 'Lockstep: before the first state, wait until /joint_states has '
-              'this many subscribers (2 = a controller and a recorder) and '
-              '/effort_controller/commands a publisher.',
+    ParamSpec('expected_subscribers', 'Before the first state (both modes), wait until each '
+              'listed publisher has matched this many subscribers: entries TOPIC=N, TOPIC one '
+              'of ' + ', '.join(PUBLISHED) + ' (e.g. /joint_states=2 for a controller and a '
+              'recorder). Lockstep also waits for a publisher on /effort_controller/commands.',
               read_only=True),
     ParamSpec('real_time_factor', 'Lockstep pace: 0 = as fast as possible, 1 = real time.'),
     ParamSpec('safe_effort', 'Effort without a valid command: gravity_hold '
@@ -103,7 +115,7 @@ class SimSettings:
     command_timeout: float
     lockstep_timeout: float
     real_time_factor: float
-    min_subscribers: int
+    expected_subscribers: dict
     safe_effort: str
     safe_damping: np.ndarray
     friction_viscous: Optional[np.ndarray]
@@ -147,7 +159,8 @@ def build_settings(p: dict) -> SimSettings:
         command_timeout=v.scalar('command_timeout', p['command_timeout'], positive=True),
         lockstep_timeout=v.scalar('lockstep_timeout', p['lockstep_timeout'], positive=True),
         real_time_factor=v.scalar('real_time_factor', p['real_time_factor'], minimum=0.0),
-        min_subscribers=int(v.scalar('min_subscribers', p['min_subscribers'], minimum=0.0)),
+        expected_subscribers=parse_expected_subscribers(
+            'expected_subscribers', p['expected_subscribers'], PUBLISHED),
         safe_effort=v.choice('safe_effort', p['safe_effort'], SAFE_EFFORTS),
         safe_damping=v.gains('safe_damping', p['safe_damping']),
         friction_viscous=friction,
@@ -194,8 +207,14 @@ class SimulatorNode:
         self.pub_wrench = self.node.create_publisher(WrenchStamped, itf.WRENCH, reliable)
         self.pub_pose = self.node.create_publisher(PoseStamped, itf.EE_POSE, reliable)
         self.pub_clock = self.node.create_publisher(Clock, itf.CLOCK, reliable)
+        # The control path keeps the latest command only (README, "Interfaces").
+        latest = QoSProfile(depth=itf.CONTROL_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
+                            history=HistoryPolicy.KEEP_LAST)
         self.sub_cmd = self.node.create_subscription(
-            Float64MultiArray, itf.EFFORT_COMMANDS, self._on_command, reliable)
+            Float64MultiArray, itf.EFFORT_COMMANDS, self._on_command, latest)
+        self.gate = SubscriberGate(dict(zip(PUBLISHED, (self.pub_js, self.pub_wrench,
+                                                        self.pub_pose, self.pub_clock))),
+                                   s.expected_subscribers, self.log)
 
         # Reused messages: only the numbers change from step to step.
         self.msg_js = JointState()
@@ -209,7 +228,7 @@ class SimulatorNode:
 
         # Command bookkeeping.
         self.cmd: Optional[np.ndarray] = None      # the latest valid command
-        self.cmd_step = -1                         # the step it answered / arrived at
+        self.cmd_ns = 0                            # the stamp it answers (or arrived at)
         self.fresh = False                         # a valid command since the last step
         self.awaiting_ns: Optional[int] = None     # lockstep: stamp we wait an answer for
         self.answered = False
@@ -219,6 +238,8 @@ class SimulatorNode:
         self._last_reject_log = -math.inf
         self.diverged = False
         self.steps_without_fresh = 0
+        self.safe_episodes = 0
+        self.safe_steps = 0
         self.periods_ns: list[int] = []
         self.log.info(
             f'simulator: {s.mode} at {1e9 / s.step_ns:g} Hz ({s.integrator}), '
@@ -254,14 +275,21 @@ class SimulatorNode:
         if not np.all(np.isfinite(u)):
             self._reject(f'non-finite value in {u.tolist()}')
             return
-        if self.params.settings.mode == 'lockstep':
-            tag = itf.parse_tag(msg.layout.dim[0].label) if msg.layout.dim else None
+        tag = itf.parse_tag(msg.layout.dim[0].label) if msg.layout.dim else None
+        s = self.params.settings
+        if s.mode == 'lockstep':
             if self.awaiting_ns is None or self.answered or (
                     tag is not None and tag != self.awaiting_ns):
                 self.stale += 1      # a duplicate, or an answer to an older state
                 return
+        elif tag is not None and (tag > self.plant.t_ns or tag < self.cmd_ns or
+                                  self.plant.t_ns - tag > s.command_timeout * 1e9):
+            # Realtime: an answer to a state older than the hold we accept (or
+            # older than the command held, or from the future: another run).
+            self.stale += 1
+            return
         self.cmd = u
-        self.cmd_step = self.plant.k
+        self.cmd_ns = self.plant.t_ns if tag is None else tag
         self.fresh = True
         self.answered = True
         self.accepted += 1
@@ -328,44 +356,57 @@ class SimulatorNode:
 
     def _hold_after_divergence(self, executor) -> None:
         """Keep the node up (parameters, last state) after a divergence."""
-        import rclpy
-        while rclpy.ok():
+        while running():
             self.publish()
-            executor.spin_once(timeout_sec=1.0)
+            executor.spin_once(timeout_sec=0.2)
+
+    def _wait_for_subscribers(self, executor, need_controller: bool) -> None:
+        """The start guarantee: spin until every expected subscriber is matched
+        (and, in lockstep, a command publisher is seen) before state 0."""
+        while running() and not (self.gate.ready() and (
+                not need_controller or self.node.count_publishers(itf.EFFORT_COMMANDS) >= 1)):
+            executor.spin_once(timeout_sec=0.01)
+
+    def _realtime_effort(self, safe: bool) -> tuple[np.ndarray, bool]:
+        """The effort of this step and whether it is the safe one: the held
+        command while it is at most command_timeout old; once on the safe
+        effort, commands take over again only when one is at most
+        RECOVER_FRACTION of that old (hysteresis)."""
+        s = self.params.settings
+        limit = s.command_timeout * (RECOVER_FRACTION if safe else 1.0)
+        if self.cmd is not None and self.plant.t_ns - self.cmd_ns <= limit * 1e9:
+            return self.cmd, False
+        return self.safe_effort(), True
 
     def _run_realtime(self, executor) -> None:
-        import rclpy
-        s = self.params.settings
-        period = s.step_ns
-        warned = False
+        self._wait_for_subscribers(executor, need_controller=False)
+        period = self.params.settings.step_ns
+        safe, logged_at, logged_episodes = False, -math.inf, 0
         next_t = time.perf_counter_ns()
         last = None
-        while rclpy.ok() and not self.diverged and not self._ended():
+        while running() and not self.diverged and not self._ended():
             start = time.perf_counter_ns()
             if last is not None:
                 self.periods_ns.append(start - last)
             last = start
             self.publish()
             next_t += period
-            while True:
-                remaining = next_t - time.perf_counter_ns()
-                if remaining <= 0:
-                    break
+            drain(executor)            # late or not: everything pending, the newest command wins
+            while (remaining := next_t - time.perf_counter_ns()) > 0:
                 executor.spin_once(timeout_sec=remaining * 1e-9)
-            s = self.params.settings
-            age = (self.plant.k - self.cmd_step) * self.plant.h
-            if self.cmd is not None and age <= s.command_timeout:
-                u = self.cmd
-                if warned:
-                    self.log.info('commands are back: applying them again')
-                    warned = False
-            else:
-                u = self.safe_effort()
-                if not warned:
-                    self.log.warning(
-                        f'no valid command on {itf.EFFORT_COMMANDS} for {s.command_timeout} s '
-                        f'of sim time: applying the safe effort ({s.safe_effort})')
-                    warned = True
+            u, now_safe = self._realtime_effort(safe)
+            if now_safe and not safe:
+                self.safe_episodes += 1
+            safe = now_safe
+            self.safe_steps += safe
+            now = time.monotonic()
+            if self.safe_episodes > logged_episodes and now - logged_at >= WATCHDOG_LOG_S:
+                s = self.params.settings
+                self.log.warning(
+                    f'no valid command on {itf.EFFORT_COMMANDS} newer than {s.command_timeout} s '
+                    f'of sim time: applying the safe effort ({s.safe_effort}); '
+                    f'{self.safe_episodes} such episode(s), {self.safe_steps} steps so far')
+                logged_at, logged_episodes = now, self.safe_episodes
             if not self.fresh:
                 self.steps_without_fresh += 1
             self._step(u)
@@ -379,7 +420,7 @@ class SimulatorNode:
         t0 = time.monotonic()
         deadline = t0 + timeout_s
         next_republish = t0 + republish_s if republish_s else math.inf
-        while not self.answered:
+        while not self.answered and running():
             now = time.monotonic()
             if now >= deadline:
                 return False
@@ -390,25 +431,21 @@ class SimulatorNode:
         return True
 
     def _run_lockstep(self, executor) -> None:
-        import rclpy
         log = self.log
         # Start: publish state 0 until a controller has answered it.
         self.awaiting_ns, self.answered = self.plant.t_ns, False
         log.info(f'lockstep: waiting for a controller to answer {itf.JOINT_STATES} '
                  f'on {itf.EFFORT_COMMANDS}')
-        need = self.params.settings.min_subscribers
-        while rclpy.ok() and (self.pub_js.get_subscription_count() < need or
-                              self.node.count_publishers(itf.EFFORT_COMMANDS) < 1):
-            executor.spin_once(timeout_sec=0.01)
+        self._wait_for_subscribers(executor, need_controller=True)
         self.publish()
         waited = 0.0
-        while rclpy.ok() and not self._wait_answer(executor, 5.0, 0.25):
+        while running() and not self._wait_answer(executor, 5.0, 0.25):
             waited += 5.0
             log.info(f'lockstep: still waiting for a controller ({waited:.0f} s)')
         log.info('lockstep: controller answered; stepping')
         silent = False
         pace_t = time.perf_counter_ns()
-        while rclpy.ok() and not self.diverged and not self._ended():
+        while running() and not self.diverged and not self._ended():
             s = self.params.settings
             if self.answered:
                 u = self.cmd
@@ -448,6 +485,9 @@ class SimulatorNode:
                f'commands accepted {self.accepted}, rejected {self.rejected}, '
                f'stale/duplicate {self.stale}, steps without a fresh command '
                f'{self.steps_without_fresh}')
+        if s.mode == 'realtime':
+            msg += (f', steps on the safe effort {self.safe_steps} '
+                    f'({self.safe_episodes} episode(s))')
         if s.mode == 'realtime' and self.periods_ns:
             per = np.array(self.periods_ns) * 1e-6
             msg += (f'; loop period p50 {np.percentile(per, 50):.3f} ms, '

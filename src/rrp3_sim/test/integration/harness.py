@@ -5,22 +5,32 @@ Every test gets:
   localhost-only discovery;
 * a hard timeout (SIGALRM), after which it fails;
 * cleanup of every child it started, pass or fail (SIGINT -> SIGTERM -> SIGKILL).
+
+"The whole run was seen" holds by construction (README, "Lockstep protocol"):
+a test passes the nodes ``expected_subscribers`` that count its probe
+(Probe.expected_subscribers), so the run starts only once the probe is matched.
 """
 from __future__ import annotations
 
+import contextlib
 import os
-import signal
-import threading
+import subprocess
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from rrp3_description import interfaces as itf
 from rrp3_sim.background import BackgroundNode
 from rrp3_sim.processes import ProcessGroup, executable, isolated_env
 
 HARD_TIMEOUT_S = 90
+#: Who else listens to each node's topics in a closed loop: the controller
+#: (joint states; /clock for use_sim_time) and the simulator (commands).
+SIMULATOR_LISTENERS = {itf.JOINT_STATES: 1, itf.WRENCH: 0, itf.EE_POSE: 0, itf.CLOCK: 1}
+CONTROLLER_LISTENERS = {itf.EFFORT_COMMANDS: 1, f'/{itf.CONTROLLER_NODE}/state': 0}
 
 
 class HardTimeout(Exception):
@@ -99,6 +109,11 @@ class Probe(BackgroundNode):
         return self.node.create_publisher(msg_type, topic,
                                           QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
 
+    def expected_subscribers(self, listeners: dict) -> list[str]:
+        """A node's expected_subscribers: listeners (topic -> count) plus this
+        probe on each topic it listens to."""
+        return [f'{t}={n + (t in self.msgs)}' for t, n in listeners.items()]
+
     def wait_for(self, predicate, timeout: float, what: str) -> None:
         end = time.monotonic() + timeout
         while time.monotonic() < end:
@@ -111,3 +126,17 @@ class Probe(BackgroundNode):
 
 def stamp_s(msg) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+@contextlib.contextmanager
+def busy_loops(n: int = 2):
+    """n busy Python processes for the duration of the block (a loaded
+    machine, like tools' with-load), always killed at the end."""
+    procs = [subprocess.Popen([sys.executable, '-c', 'while True: pass']) for _ in range(n)]
+    try:
+        yield procs
+    finally:
+        for p in procs:
+            p.kill()
+        for p in procs:
+            p.wait()

@@ -12,7 +12,7 @@ from rrp3_description import interfaces as itf
 from rrp3_description import load_robot
 from rrp3_msgs.msg import ControllerState
 
-from harness import stamp_s
+from harness import CONTROLLER_LISTENERS, SIMULATOR_LISTENERS, stamp_s
 
 ROBOT = load_robot()
 
@@ -30,8 +30,9 @@ def test_pd_gravity_converges_to_q_desired(ros):
     probe = ros.probe()
     states = probe.listen('/controller/state', ControllerState)
     ros.start('simulator', 'simulator', params={'mode': 'lockstep'})
-    ros.start('controller', 'controller', params={'controller': 'joint_pd_gravity',
-                                                  'q_desired': q_des})
+    ros.start('controller', 'controller', params={
+        'controller': 'joint_pd_gravity', 'q_desired': q_des,
+        'expected_subscribers': probe.expected_subscribers(CONTROLLER_LISTENERS)})
     probe.wait_for(lambda: states and stamp_s(states[-1]) >= 4.0, 60, '4 s of sim time')
     late = [s for s in states if stamp_s(s) >= 3.0]
     assert late, ros.logs()
@@ -49,15 +50,17 @@ def test_inverse_dynamics_tracks_a_quintic_in_lockstep(ros):
     states = probe.listen('/controller/state', ControllerState)
     ros.start('simulator', 'simulator', params={'mode': 'lockstep', 'initial_positions': q0})
     ros.start('controller', 'controller', params={
-        'controller': 'joint_inverse_dynamics', 'q_desired': goal, 'trajectory_duration': 2.0})
+        'controller': 'joint_inverse_dynamics', 'q_desired': goal, 'trajectory_duration': 2.0,
+        'expected_subscribers': probe.expected_subscribers(CONTROLLER_LISTENERS)})
     probe.wait_for(lambda: states and stamp_s(states[-1]) >= 2.5, 60, '2.5 s of sim time')
     with probe.lock:
         got = list(states)
     t = np.array([stamp_s(s) for s in got])
     err = np.array([s.error for s in got])
     ref = np.array([s.reference for s in got])
-    # The probe may join a little after the start; it must see most of the move.
-    assert t[0] < 0.5 and t[-1] >= 2.5
+    # The controller answers only once the probe is matched: it sees the whole run.
+    assert t[0] == 0.0 and t[-1] >= 2.5
+    assert np.all(np.diff(t) > 0) and len(t) == round(t[-1] * 1000) + 1
     # The reference is the rest-to-rest quintic from q0 (the first state, t = 0) ...
     quintic = Quintic(q0, goal, 0.0, 2.0)
     np.testing.assert_allclose(ref, [quintic(ti)[0] for ti in t], atol=1e-12)
@@ -68,9 +71,10 @@ def test_inverse_dynamics_tracks_a_quintic_in_lockstep(ros):
 def _lockstep_run(ros, n):
     probe = ros.probe()
     box = probe.listen(itf.JOINT_STATES, JointState, depth=5000)
-    # min_subscribers 2: the controller and this probe, so the probe hears state 0.
-    sim = ros.start('simulator', 'simulator', params={'mode': 'lockstep', 'min_subscribers': 2,
-                                                      'initial_positions': [0.2, -0.1, 0.3]})
+    # The controller and this probe: the probe hears state 0.
+    sim = ros.start('simulator', 'simulator', params={
+        'mode': 'lockstep', 'initial_positions': [0.2, -0.1, 0.3],
+        'expected_subscribers': probe.expected_subscribers(SIMULATOR_LISTENERS)})
     ctl = ros.start('controller', 'controller', params={'q_desired': [0.7, -0.2, -0.4]})
     probe.wait_for(lambda: len(box) >= n, 60, f'{n} joint states')
     with probe.lock:
@@ -99,8 +103,9 @@ def test_lockstep_runs_are_identical(ros, tmp_path):
 def test_watchdog_applies_the_safe_effort_when_the_controller_dies(ros):
     probe = ros.probe()
     box = probe.listen(itf.JOINT_STATES, JointState, depth=10000)
-    sim = ros.start('simulator', 'simulator', params={'mode': 'lockstep',
-                                                      'lockstep_timeout': 0.3})
+    sim = ros.start('simulator', 'simulator', params={
+        'mode': 'lockstep', 'lockstep_timeout': 0.3,
+        'expected_subscribers': probe.expected_subscribers(SIMULATOR_LISTENERS)})
     ctl = ros.start('controller', 'controller')
     wait_sim_time(probe, box, 1.0, 60)
     ctl.stop()
@@ -188,7 +193,8 @@ def test_wall_contact_at_rest_force_is_stiffness_times_penetration(ros):
     poses = probe.listen(itf.EE_POSE, PoseStamped, depth=10000)
     ros.start('simulator', 'simulator', params={
         'mode': 'lockstep', 'wall.enabled': True, 'wall.point': point, 'wall.normal': normal,
-        'wall.stiffness': k, 'wall.damping': 30.0})
+        'wall.stiffness': k, 'wall.damping': 30.0,
+        'expected_subscribers': probe.expected_subscribers(SIMULATOR_LISTENERS)})
     # PD + g towards a pose behind the wall: it ends pressed against it, at rest.
     ros.start('controller', 'controller', params={'q_desired': [0.0, -0.1, 0.0]})
     wait_sim_time(probe, poses, 3.0, 60)

@@ -24,7 +24,7 @@ from rrp3_description import interfaces as itf
 from rrp3_description import load_robot
 from rrp3_msgs.msg import ControllerState
 
-from harness import stamp_s
+from harness import CONTROLLER_LISTENERS, SIMULATOR_LISTENERS, stamp_s
 
 ROBOT = load_robot()
 STATE = '/controller/state'
@@ -42,11 +42,15 @@ def wall_params(stiffness=2000.0, damping=20.0):
 
 def closed_loop(ros, controller: dict, T: float, sim: dict | None = None, timeout: float = 60):
     """Simulator (lockstep) + controller; returns (probe, states, controller process)
-    once the controller's ~/state has reached sim time T."""
+    once the controller's ~/state has reached sim time T. Both wait for the
+    probe's subscriptions (expected_subscribers): it sees the run from t = 0."""
     probe = ros.probe()
     states = probe.listen(STATE, ControllerState, depth=10000)
-    ros.start('simulator', 'simulator', params={'mode': 'lockstep', **(sim or {})})
-    ctl = ros.start('controller', 'controller', params=controller)
+    ros.start('simulator', 'simulator', params={
+        'mode': 'lockstep', 'expected_subscribers': probe.expected_subscribers(SIMULATOR_LISTENERS),
+        **(sim or {})})
+    ctl = ros.start('controller', 'controller', params={
+        'expected_subscribers': probe.expected_subscribers(CONTROLLER_LISTENERS), **controller})
     wait_sim_time(probe, states, T, timeout)
     return probe, states, ctl
 
@@ -135,7 +139,7 @@ def test_operational_inverse_dynamics_tracks_a_task_space_quintic(ros):
     tau = np.clip(np.array([stamp_s(s) for s in run]) / 1.5, 0.0, 1.0)
     shape = tau**3 * (10 - 15 * tau + 6 * tau**2)
     np.testing.assert_allclose(ref, start + shape[:, None] * (goal - start), atol=1e-12)
-    assert tau[0] < 0.1 and tau[-1] == 1.0                       # the whole move was seen
+    assert tau[0] == 0.0 and tau[-1] == 1.0                      # the whole move was seen
     assert np.max(np.abs(err)) < 1e-3, np.max(np.abs(err), axis=0)   # tracked throughout
 
 
