@@ -185,7 +185,7 @@ def parse_expected_subscribers(name: str, entries, topics: Iterable[str]) -> dic
     """``['TOPIC=N', ...]`` -> {topic: N}; topics are the node's published ones."""
     topics = tuple(topics)
     out: dict[str, int] = {}
-    for e in entries:
+    for e in entries or ():          # [] arrives as None
         if e == '':
             continue
         topic, eq, count = str(e).partition('=')

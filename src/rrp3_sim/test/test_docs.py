@@ -16,9 +16,12 @@ def defaults(package: str, name: str) -> dict:
     return flatten(doc['/**']['ros__parameters'])
 
 
-def readme_rows() -> dict:
+def readme_rows(node: str) -> dict:
+    """The parameter rows of the README's "### <node>" section (two nodes may
+    share a parameter name with different defaults)."""
+    section = README.split(f'\n### {node}\n', 1)[1].split('\n## ', 1)[0].split('\n### ', 1)[0]
     rows = {}
-    for m in re.finditer(r'^\| `([\w.]+)` \| ([^|]*) \|', README, re.M):
+    for m in re.finditer(r'^\| `([\w.]+)` \| ([^|]*) \|', section, re.M):
         rows.setdefault(m.group(1), m.group(2).strip())
     return rows
 
@@ -27,7 +30,7 @@ def readme_rows() -> dict:
                                            ('rrp3_sim', 'recorder.yaml'),
                                            ('rrp3_controllers', 'controller.yaml')])
 def test_every_parameter_is_documented_with_its_default(package, name):
-    rows = readme_rows()
+    rows = readme_rows(name.split('.')[0])
     for key, value in defaults(package, name).items():
         assert key in rows, f'{key} of {name} is not in the README'
         shown = yaml.safe_load(rows[key])
