@@ -421,25 +421,26 @@ def pingpong(tmp: Path, seconds: float) -> dict:
             'p99': float(m.group(5)), 'cpu': cpu}
 
 
+#: The realtime run of (e): the issue's case, PD + gravity to this target.
+REALTIME_TARGET = '[0.8,-0.05,0.6]'
+
+
 def realtime(tmp: Path, seconds: float) -> dict:
-    text, ctext, cpu = run_pair(tmp / 'realtime', {'mode': 'realtime'}, seconds)
+    text, ctext, cpu = run_pair(tmp / 'realtime', {'mode': 'realtime'}, seconds,
+                                ctrl_params={'q_desired': REALTIME_TARGET})
     m = re.search(r'loop period p50 ([\d.]+) ms, p99 ([\d.]+) ms', text)
     m2 = re.search(r'steps without a fresh command (\d+)', text)
     m3 = re.search(r'after (\d+) steps', text)
-    if m is None or m2 is None or m3 is None:
+    m4 = re.search(r'steps on the safe effort (\d+) \((\d+) episode', text)
+    m5 = re.search(r'stale/duplicate (\d+)', text)
+    if None in (m, m2, m3, m4, m5):
         raise RuntimeError('could not parse the simulator closing line:\n' + text[-2000:])
     a = re.search(r'answered (\d+) joint states', ctext)
-    # start-up: the simulator steps from its first instant and warns that it has
-    # no command; 'commands are back' marks the first one (after discovery)
-    ev = log_events(text)
-    t_warn = next((t for t, _, msg in ev if msg.startswith('no valid command')), None)
-    t_back = next((t for t, _, msg in ev if msg.startswith('commands are back')), None)
-    startup = None
-    if t_warn is not None and t_back is not None:
-        startup = int(round((t_back - t_warn) * 1000.0))
+    e = re.search(r'last error max \|e\| = ([\d.e+-]+)', ctext)
     return {'p50': float(m.group(1)), 'p99': float(m.group(2)), 'no_fresh': int(m2.group(1)),
             'steps': int(m3.group(1)), 'answered': int(a.group(1)) if a else None,
-            'startup': startup, 'cpu': cpu}
+            'safe': int(m4.group(1)), 'episodes': int(m4.group(2)), 'stale': int(m5.group(1)),
+            'error': float(e.group(1)) if e else None, 'cpu': cpu}
 
 
 def _cpu_text(r: dict) -> str:
@@ -638,15 +639,13 @@ def main() -> int:
                           'exceeds 2 ms when it is kept off a core for more than ~1 ms, which another '
                           'busy process on 2 cores easily does')
                 print(f'    steps {rt["steps"]}, steps without a fresh command {rt["no_fresh"]} '
-                      f'({rt["no_fresh"] / max(rt["steps"], 1) * 100:.1f} %), controller answered '
+                      f'({rt["no_fresh"] / max(rt["steps"], 1) * 100:.1f} %), on the safe effort '
+                      f'{rt["safe"]} ({rt["safe"] / max(rt["steps"], 1) * 100:.1f} %, '
+                      f'{rt["episodes"]} episode(s), the first one the start-up before the first '
+                      f'command), stale commands dropped {rt["stale"]}, controller answered '
                       f'{rt["answered"]}')
-                if rt['startup'] is not None:
-                    st = rt['startup']
-                    steady = max(rt['no_fresh'] - st, 0)
-                    print(f'    of these, ~{st} are the start-up (from the "no valid command" warning to '
-                          f'"commands are back", {st} ms: discovery); ~{steady} in the steady state '
-                          f'({steady / max(rt["steps"] - st, 1) * 100:.1f} % of its steps: the answer '
-                          'came after the next step began)')
+                print(f'    final error (controller, last answer) max |q_d - q| = {rt["error"]:.2e} '
+                      f'(target q_d = {REALTIME_TARGET}, {rt["steps"] / 1000:.1f} s)')
                 print('    the log gives the period p50/p99 only. A period is >= 0, so |period - 1 ms| '
                       '<= 1 ms whenever period <= 2 ms: p99 jitter <= 1 ms exactly when p99 period <= '
                       '2 ms, which is what is checked')

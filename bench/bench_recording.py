@@ -91,6 +91,7 @@ def record(scenario, out: Path) -> dict:
             'steps': steps, 'missing': missing, 'first_k': first_k, 'gaps': gaps,
             'lost': stats['lost'], 'dups': sum(stats.get('duplicates_skipped', {}).values()),
             'per_topic': stats['written'], 'duration': scenario.duration,
+            'max_lag': stats.get('max_lag_s'),
             'bag_bytes': du(out / 'bag') if (out / 'bag').exists() else 0}
 
 
@@ -154,9 +155,10 @@ def main() -> int:
                          r['missing'] if r['missing'] is not None else '-',
                          f'{r["steps"] / sw:,.0f}' if sw and r['steps'] else '-',
                          f'{r["written"] / sw:,.0f}' if sw else '-',
-                         fmt(r['bag_bytes'] / 1e6), fmt(r['wall'])])
+                         fmt(r['bag_bytes'] / 1e6), fmt(r['wall']),
+                         f'{r["max_lag"]:.3f}' if r.get('max_lag') is not None else '-'])
         table(['run (rate 1 kHz)', 'received', 'written', 'lost', 'dup skipped', 'not received',
-               'steps/s', 'written msg/s', 'bag MB', 'run wall s'], rows,
+               'steps/s', 'written msg/s', 'bag MB', 'run wall s', 'max lag s'], rows,
               title='Recorder (rosbags, MCAP) during rrp3_sim.experiment.run (recorder, controller, '
                     'simulator as 3 processes); counts from recorder_stats.json')
         print('    written msg/s = written / stepping wall time (simulator log stamps: first step to '
@@ -164,11 +166,12 @@ def main() -> int:
         print('    not received = (steps + 1) published per simulator topic minus received, summed over '
               '/joint_states, /clock, /ft_sensor/wrench, /ee_pose')
         print('    lost = messages the recorder received but failed to write (recorder_stats.json "lost")')
+        print('    max lag = the recorder\'s largest delay behind the publishers (now - source timestamp '
+              'of the message taken; recorder_stats.json "max_lag_s")')
         for name, r in (('lockstep', r1), ('realtime', r_rt), (f'{long_s:g} s', r2)):
             if r.get('first_k') is not None:
-                print(f'    {name}: the first /joint_states in the bag is step {r["first_k"]} (the steps '
-                      f'before it were published before the simulator had matched the recorder: '
-                      f'start-up, volatile durability), then {r["gaps"]} gaps up to the last step')
+                print(f'    {name}: the first /joint_states in the bag is step {r["first_k"]} (0 is '
+                      f'guaranteed by expected_subscribers), then {r["gaps"]} gaps up to the last step')
         print(f'    per topic ({long_s:g} s run): ' + ', '.join(f'{k} {n:,}' for k, n in r2['per_topic'].items()))
         print(f'    in lockstep the loop sets the pace (3 processes on 2 cores); in realtime the '
               f'recorder must sustain {r_rt["written"] / max(r_rt["duration"], 1e-9):,.0f} msg/s')
@@ -176,12 +179,9 @@ def main() -> int:
         for name, r in ((f'{src.name} lockstep', r1), (f'{src.name} realtime', r_rt),
                         (f'{long_s:g} s lockstep', r2)):
             v.zero(f'recorder write failures ("lost"), {name}', r['lost'], 'lost')
-            if r['missing'] is not None:
-                late = r['missing']
-                if r.get('first_k') is not None and r.get('gaps') is not None:
-                    late = r['gaps']          # after the start-up only
-                v.zero(f'published but not received after the first recorded step, {name}', late,
-                       'messages' if r.get('gaps') is None else 'missing /joint_states steps')
+            if r['missing'] is not None:      # from t = 0: the start guarantee
+                v.zero(f'published but not received (whole run, start included), {name}',
+                       r['missing'], 'messages')
 
         # 3. analysis of the long bag
         from rrp3_sim.analysis.report import analyze_run

@@ -42,7 +42,8 @@ from rrp3_description.resources import load_parameter_defaults, share_file
 from . import validation as v
 from .laws import JOINT, LAWS, TASK, ControlLaw, Measurement
 from .ros_params import (ParamSpec, SubscriberGate, ValidatedParameters, final_log,
-                         flush_publishers, help_text, parse_expected_subscribers,
+                         flush_publishers, help_text, hot_publisher_events,
+                         parse_expected_subscribers,
                          print_help_if_asked, run_node, spin_until_shutdown)
 from .trajectory import Constant, point_to_point
 from .validation import ParameterValueError
@@ -149,8 +150,10 @@ class ControllerNode:
         # The control path keeps the latest measurement only (README, "Interfaces").
         latest = QoSProfile(depth=itf.CONTROL_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         out_qos = QoSProfile(depth=itf.PUBLISHER_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
-        self.pub_cmd = self.node.create_publisher(Float64MultiArray, itf.EFFORT_COMMANDS, out_qos)
-        self.pub_state = self.node.create_publisher(ControllerState, itf.CONTROLLER_STATE, out_qos)
+        self.pub_cmd = self.node.create_publisher(Float64MultiArray, itf.EFFORT_COMMANDS, out_qos,
+                                                  event_callbacks=hot_publisher_events())
+        self.pub_state = self.node.create_publisher(ControllerState, itf.CONTROLLER_STATE, out_qos,
+                                                    event_callbacks=hot_publisher_events())
         self.gate = SubscriberGate({self.pub_cmd.topic_name: self.pub_cmd,
                                     self.pub_state.topic_name: self.pub_state},
                                    self.params.settings['expected_subscribers'], self.log)
@@ -182,6 +185,7 @@ class ControllerNode:
         self.rejected = 0
         self._last_log: dict[str, float] = {}
         self.answered = 0
+        self.last_error = None            # of the last answer (the closing summary)
         self.log.info(f'controller: {name}, ' + ', '.join(
             f'{k} = {np.asarray(self.params.values[k]).tolist()}' for k in self.law_cls.parameters))
 
@@ -396,6 +400,7 @@ class ControllerNode:
         cmd.data = effort
         self.pub_cmd.publish(cmd)
         self.answered += 1
+        self.last_error = out.error
         st = self._state_msg
         st.header.stamp = stamp
         st.header.frame_id = '' if self.law.space == JOINT else itf.BASE_FRAME
@@ -421,8 +426,10 @@ class ControllerNode:
         flush_publishers((self.pub_cmd, self.pub_state), timeout_s)
 
     def close(self) -> None:
+        err = ('' if self.last_error is None else
+               f', last error max |e| = {np.max(np.abs(self.last_error)):.3e}')
         final_log(self.node.get_name(), f'controller: answered {self.answered} joint states, '
-                  f'rejected {self.rejected} messages')
+                  f'rejected {self.rejected} messages{err}')
 
     def destroy_node(self) -> None:
         self.node.destroy_node()

@@ -28,7 +28,7 @@ import numpy as np
 from rrp3_controllers import validation as v
 from rrp3_controllers.ros_params import (ParamSpec, SubscriberGate, ValidatedParameters, drain,
                                          final_log, flush_publishers, help_text,
-                                         parse_expected_subscribers, print_help_if_asked,
+                                         hot_publisher_events, parse_expected_subscribers, print_help_if_asked,
                                          run_node, running)
 from rrp3_controllers.validation import ParameterValueError
 from rrp3_description import interfaces as itf
@@ -203,10 +203,9 @@ class SimulatorNode:
         reliable = QoSProfile(depth=itf.PUBLISHER_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                               history=HistoryPolicy.KEEP_LAST)
         self._JointState, self._Clock = JointState, Clock
-        self.pub_js = self.node.create_publisher(JointState, itf.JOINT_STATES, reliable)
-        self.pub_wrench = self.node.create_publisher(WrenchStamped, itf.WRENCH, reliable)
-        self.pub_pose = self.node.create_publisher(PoseStamped, itf.EE_POSE, reliable)
-        self.pub_clock = self.node.create_publisher(Clock, itf.CLOCK, reliable)
+        self.pub_js, self.pub_wrench, self.pub_pose, self.pub_clock = (
+            self.node.create_publisher(t, topic, reliable, event_callbacks=hot_publisher_events())
+            for t, topic in zip((JointState, WrenchStamped, PoseStamped, Clock), PUBLISHED))
         # The control path keeps the latest command only (README, "Interfaces").
         latest = QoSProfile(depth=itf.CONTROL_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                             history=HistoryPolicy.KEEP_LAST)
@@ -414,6 +413,8 @@ class SimulatorNode:
                 next_t = time.perf_counter_ns()   # far behind (e.g. suspended): do not race
         if self.diverged:
             self._hold_after_divergence(executor)
+        elif self.plant.k > 0:
+            self.publish()             # the state after the last step, as in lockstep
 
     def _wait_answer(self, executor, timeout_s: float, republish_s: Optional[float]) -> bool:
         """Spin until the awaited answer arrives or timeout_s (wall) passes."""

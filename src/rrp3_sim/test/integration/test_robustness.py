@@ -118,10 +118,10 @@ def test_realtime_bag_ends_at_the_signal_with_every_step_under_load(ros, tmp_pat
         for _, channel, message in make_reader(f).iter_messages():
             stamps.setdefault(channel.topic, []).append(message.log_time)
     js = stamps[itf.JOINT_STATES]
-    # Every state the simulator published, from t = 0 to the last one before
-    # the signal: nothing lost at the start, in the middle or at the tail.
-    assert js == [k * 1_000_000 for k in range(steps)], (len(js), steps, js[:3], js[-3:])
-    assert len(stamps[itf.CLOCK]) == steps and len(stamps[itf.WRENCH]) == steps
+    # Every state the simulator published, from t = 0 to the one after its
+    # last step (the signal): nothing lost at the start, in the middle or at the tail.
+    assert js == [k * 1_000_000 for k in range(steps + 1)], (len(js), steps, js[:3], js[-3:])
+    assert len(stamps[itf.CLOCK]) == steps + 1 and len(stamps[itf.WRENCH]) == steps + 1
     assert 'lag' in rec.output() and 'failed 0' in rec.output(), rec.output()[-2000:]
 
 
