@@ -216,7 +216,11 @@ def test_bad_parameters_are_refused_with_the_reason(ros):
             ('controller', {'controller': 'pid'}, ['unknown law', 'joint_pd_gravity']),
             ('controller', {'kp': [1.0, -1.0, 1.0]}, ['kp must be >= 0']),
             ('simulator', {'rate': -5.0}, ['rate must be > 0']),
-            ('simulator', {'initial_positions': [0.0, 0.2, 0.0]}, ['outside the limits'])):
+            ('simulator', {'initial_positions': [0.0, 0.2, 0.0]}, ['outside the limits']),
+            ('simulator', {'expected_subscribers': ['/foo=1']},
+             ['expected_subscribers', "'/foo=1' names no topic", '/joint_states, /ft_sensor/wrench']),
+            ('controller', {'expected_subscribers': ['/controller/state=x']},
+             ['expected_subscribers', 'must be TOPIC=N'])):
         child = ros.start(f'bad_{exe}', exe, params=params)
         child.proc.wait(timeout=30)
         out = child.output()
