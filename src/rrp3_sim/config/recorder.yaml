@@ -8,3 +8,5 @@
     topics: [""]         # [""] = all the suite's topics
     overwrite: false
     stats_file: ""       # JSON with received/written counts; "" = none
+    compression: none    # MCAP chunk compression: none | zstd | lz4
+    reorder_window: 0.1  # s of log time a message waits for earlier ones

@@ -1,19 +1,41 @@
-"""Writing and reading rosbag2 bags with rosbags (pure Python, no rclpy).
+"""Writing and reading rosbag2 bags as rosbag2 Jazzy writes them (no rclpy here).
 
-The recorder writes the CDR bytes it receives as they are; the analysis reads
-them back. Types come from rosbags' ROS 2 Jazzy typestore, plus rrp3_msgs
-registered from its installed .msg files.
+MCAP (the default) is written with the `mcap` library the way rosbag2's MCAP
+storage plugin writes it: profile ``ros2``, one schema (``ros2msg``) per type,
+channels carrying ``offered_qos_profiles`` and ``topic_type_hash``, the
+``rosbag2`` metadata record (``serialized_metadata``: the metadata.yaml
+content), CRCs of chunks, data section and summary, optional zstd or lz4
+chunk compression. sqlite3 is written with rosbags. Either way metadata.yaml
+says ``ros_distro: jazzy`` and gives each topic its publishers' QoS.
+
+Log times leave the writer non-decreasing across the whole file: messages
+wait in a short reorder window (in log time) and are written in order; one
+arriving later than the window allows is written at the last written time and
+counted as late. The recorder writes the CDR bytes it receives as they are;
+the analysis reads them back with rosbags. Types come from rosbags' ROS 2
+Jazzy typestore, plus rrp3_msgs registered from its installed .msg files.
 """
 from __future__ import annotations
 
+import heapq
+import io
+import sqlite3
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Optional
+from typing import Callable, Iterable, Optional, Sequence
 
+import yaml
+from rosbags.interfaces import Qos
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.rosbag2.metadata import dump_qos_v9
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
+#: MCAP chunk compressions (rosbag2's MCAP storage offers the same two).
+COMPRESSIONS = ('none', 'zstd', 'lz4')
+ROS_DISTRO = 'jazzy'
+#: The rosbag2 metadata version Jazzy writes.
+METADATA_VERSION = 9
 
 #: The type of each of the suite's topics (the recorder's defaults).
 SUITE_TOPICS = {
@@ -60,19 +82,108 @@ def cdr_length(typename: str, raw: bytes) -> int:
     return 4 + pos
 
 
+def qos_yaml(profiles: Sequence[Qos]) -> str:
+    """offered_qos_profiles as rosbag2 (metadata version 9) serialises them
+    into an MCAP channel's metadata: a YAML list of profiles, '' for none."""
+    return yaml.safe_dump(dump_qos_v9(list(profiles)), sort_keys=False) if profiles else ''
+
+
+@dataclass
+class _Topic:
+    name: str
+    typename: str
+    trim: Optional[bool] = None       #: drop rclpy's trailing padding; unknown until the first message
+    channel: Optional[object] = None  #: the storage's channel/connection, made at the first write
+    qos: Sequence[Qos] = ()
+
+
+class _Mcap:
+    """An MCAP file as rosbag2's MCAP storage plugin writes it, with CRCs."""
+
+    def __init__(self, path: Path, compression: str) -> None:
+        from mcap.writer import CompressionType, Writer as McapWriter
+        self.path = path
+        self._f = open(path, 'wb')
+        self._w = McapWriter(self._f, compression=CompressionType[compression.upper()],
+                             enable_crcs=True, enable_data_crcs=True)
+        self._w.start(profile='ros2', library='rrp3_sim (mcap)')
+        self._schemas: dict = {}
+
+    def channel(self, t: _Topic) -> int:
+        ts = typestore()
+        if t.typename not in self._schemas:
+            msgdef, _ = ts.generate_msgdef(t.typename, ros_version=2)
+            self._schemas[t.typename] = self._w.register_schema(t.typename, 'ros2msg',
+                                                                msgdef.encode())
+        return self._w.register_channel(t.name, 'cdr', self._schemas[t.typename], {
+            'offered_qos_profiles': qos_yaml(t.qos),
+            'topic_type_hash': ts.hash_rihs01(t.typename)})
+
+    def write(self, channel: int, seq: int, t_ns: int, raw: bytes) -> None:
+        self._w.add_message(channel, log_time=t_ns, data=raw, publish_time=t_ns, sequence=seq)
+
+    def close(self, metadata: dict) -> None:
+        self._w.add_metadata('rosbag2', {'serialized_metadata': yaml.safe_dump(
+            metadata, sort_keys=False)})
+        self._w.finish()
+        self._f.close()
+
+
+class _Sqlite3:
+    """A sqlite3 bag written with rosbags, its ros_distro set to Jazzy's."""
+
+    def __init__(self, bag_dir: Path) -> None:
+        self._bag_dir = bag_dir
+        self._w = Writer(bag_dir, version=METADATA_VERSION, storage_plugin=StoragePlugin.SQLITE3)
+        self._w.open()
+
+    def channel(self, t: _Topic):
+        return self._w.add_connection(t.name, t.typename, typestore=typestore(),
+                                      offered_qos_profiles=list(t.qos))
+
+    def write(self, channel, seq: int, t_ns: int, raw: bytes) -> None:
+        self._w.write(channel, t_ns, raw)
+
+    def close(self, metadata: dict) -> None:
+        self._w.close()
+        # rosbags writes ros_distro 'rosbags' into three places; rosbag2 Jazzy writes 'jazzy'.
+        (self._bag_dir / 'metadata.yaml').write_text(yaml.safe_dump(
+            {'rosbag2_bagfile_information': metadata}, sort_keys=False))
+        (db,) = self._bag_dir.glob('*.db3')
+        with sqlite3.connect(db) as con:
+            con.execute('UPDATE schema SET ros_distro = ?', (ROS_DISTRO,))
+            con.execute('UPDATE metadata SET metadata = ?', (yaml.safe_dump(metadata, sort_keys=False),))
+        con.close()
+
+
 @dataclass
 class BagWriter:
-    """A rosbag2 bag being written: one connection per topic, counts per topic."""
+    """A rosbag2 bag being written: one topic per add_topic, one write per message.
+
+    qos_of(topic) -> the offered QoS profiles of the topic's publishers, asked
+    when its first message is written (or at close for a topic that had none).
+    reorder_window_ns: how long (in log time) a message may wait for earlier ones.
+    """
 
     path: Path
     storage: str = 'mcap'
     overwrite: bool = False
-    written: dict = field(default_factory=dict)
+    compression: str = 'none'
+    reorder_window_ns: int = 100_000_000
+    qos_of: Optional[Callable[[str], Sequence[Qos]]] = None
+    written: dict = field(default_factory=dict)    #: topic -> messages accepted
+    late: dict = field(default_factory=dict)       #: topic -> written later than the window allowed
 
     def __post_init__(self) -> None:
         self.path = Path(self.path)
         if self.storage not in STORAGES:
             raise BagError(f'storage must be one of {", ".join(STORAGES)}, got {self.storage!r}')
+        if self.compression not in COMPRESSIONS:
+            raise BagError(f'compression must be one of {", ".join(COMPRESSIONS)}, '
+                           f'got {self.compression!r}')
+        if self.compression != 'none' and self.storage != 'mcap':
+            raise BagError(f'compression {self.compression} compresses MCAP chunks; '
+                           'with storage sqlite3 use compression none')
         if self.path.exists():
             if not self.overwrite:
                 raise BagError(f'{self.path} exists; refusing to overwrite it '
@@ -80,31 +191,101 @@ class BagWriter:
             import shutil
             shutil.rmtree(self.path) if self.path.is_dir() else self.path.unlink()
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._writer = Writer(self.path, version=9, storage_plugin=STORAGES[self.storage])
-        self._writer.open()
-        self._conns: dict = {}
-        self._trim: dict = {}
+        if self.storage == 'mcap':
+            self.path.mkdir()
+            self._file = f'{self.path.name}_0.mcap'
+            self._store = _Mcap(self.path / self._file, self.compression)
+        else:
+            self._file = f'{self.path.name}.db3'
+            self._store = _Sqlite3(self.path)
+        self._topics: dict = {}
+        self._pending: list = []       # heap of (t_ns, seq, topic, raw)
+        self._seq = 0
+        self._newest = None            # the newest log time received
+        self._last = None              # the last log time written
+        self._counts: dict = {}        # topic -> messages in the file
+        self._start = self._end = None
 
     def add_topic(self, topic: str, typename: str) -> None:
-        self._conns[topic] = self._writer.add_connection(topic, typename, typestore=typestore())
-        self._trim[topic] = None        # unknown until the first message
-        self.written[topic] = 0
+        self._topics[topic] = _Topic(topic, typename)
+        self.written[topic] = self.late[topic] = self._counts[topic] = 0
 
     def write(self, topic: str, t_ns: int, raw: bytes) -> None:
-        conn = self._conns[topic]
-        trim = self._trim[topic]
-        if trim is None:
-            n = cdr_length(conn.msgtype, raw)
-            trim = self._trim[topic] = n + 3 < len(raw)
-        if trim:
-            raw = bytes(raw[:cdr_length(conn.msgtype, raw)])
-        self._writer.write(conn, int(t_ns), raw)
+        """Queue one message (CDR bytes as received) at log time t_ns."""
+        t = self._topics[topic]
+        if t.trim is None:
+            t.trim = cdr_length(t.typename, raw) + 3 < len(raw)
+        if t.trim:
+            raw = bytes(raw[:cdr_length(t.typename, raw)])
+        t_ns = int(t_ns)
+        self._seq += 1
+        heapq.heappush(self._pending, (t_ns, self._seq, topic, raw))
         self.written[topic] += 1
+        self._newest = t_ns if self._newest is None else max(self._newest, t_ns)
+        self._flush(self._newest - self.reorder_window_ns)
+
+    def _flush(self, until_ns: Optional[int]) -> None:
+        """Write the queued messages with log time <= until_ns (all for None), in order."""
+        while self._pending and (until_ns is None or self._pending[0][0] <= until_ns):
+            t_ns, seq, topic, raw = heapq.heappop(self._pending)
+            if self._last is not None and t_ns < self._last:
+                self.late[topic] += 1
+                t_ns = self._last
+            t = self._topics[topic]
+            if t.channel is None:
+                self._open_channel(t)
+            self._store.write(t.channel, seq, t_ns, raw)
+            self._counts[topic] += 1
+            self._last = t_ns
+            self._start = t_ns if self._start is None else self._start
+            self._end = t_ns
+
+    def _open_channel(self, t: _Topic) -> None:
+        t.qos = tuple(self.qos_of(t.name)) if self.qos_of is not None else ()
+        t.channel = self._store.channel(t)
+
+    def metadata(self) -> dict:
+        """The bag's metadata as rosbag2 Jazzy writes it (metadata.yaml's
+        ``rosbag2_bagfile_information``)."""
+        ts = typestore()
+        start = self._start or 0
+        duration = (self._end - self._start) if self._start is not None else 0
+        count = sum(self._counts.values())
+        return {
+            'version': METADATA_VERSION,
+            'storage_identifier': self.storage,
+            'duration': {'nanoseconds': duration},
+            'starting_time': {'nanoseconds_since_epoch': start},
+            'message_count': count,
+            'topics_with_message_count': [{
+                'topic_metadata': {
+                    'name': t.name, 'type': t.typename, 'serialization_format': 'cdr',
+                    'offered_qos_profiles': dump_qos_v9(list(t.qos)),
+                    'type_description_hash': ts.hash_rihs01(t.typename)},
+                'message_count': self._counts[t.name]} for t in self._topics.values()],
+            'compression_format': '',
+            'compression_mode': '',
+            'relative_file_paths': [self._file],
+            'files': [{'path': self._file, 'starting_time': {'nanoseconds_since_epoch': start},
+                       'duration': {'nanoseconds': duration}, 'message_count': count}],
+            'custom_data': {},
+            'ros_distro': ROS_DISTRO,
+        }
 
     def close(self) -> None:
-        if self._writer is not None:
-            self._writer.close()
-            self._writer = None
+        """Write what is queued, then the index, the metadata record and metadata.yaml."""
+        if self._store is None:
+            return
+        self._flush(None)
+        for t in self._topics.values():
+            if t.channel is None:        # never written: listed all the same, as rosbag2 does
+                self._open_channel(t)
+        meta = self.metadata()
+        self._store.close(meta)
+        if self.storage == 'mcap':
+            (self.path / 'metadata.yaml').write_text(yaml.safe_dump(
+                {'rosbag2_bagfile_information': meta}, sort_keys=False))
+        self._store = None
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,9 @@
 """The experiment runner: one scenario, end to end, into a directory.
 
-    experiment SCENARIO.yaml [--out DIR] [--overwrite] [--no-analysis]
+    experiment SCENARIO [--out DIR] [--storage mcap|sqlite3] [--overwrite] [--no-analysis]
+
+SCENARIO is a scenario file, or a shipped scenario's name or file stem
+(`experiment --list`).
 
 Starts the recorder, the controller and the simulator as separate processes
 (the executables users run), in an isolated ROS 2 domain unless the caller's
@@ -8,7 +11,8 @@ environment sets ROS_DOMAIN_ID; waits for discovery; runs the scenario to its
 duration in simulation time (lockstep by default, so a rerun gives the same
 bag); stops everything, with no orphans even on Ctrl-C; then analyses the bag.
 
-DIR holds: bag/ (rosbag2, MCAP), params/ (the resolved parameters of each
+DIR holds: bag/ (rosbag2, MCAP unless --storage or the scenario's recorder
+section says sqlite3), params/ (the resolved parameters of each
 node, as params files), logs/, recorder_stats.json, metrics.json, figures/.
 """
 from __future__ import annotations
@@ -20,10 +24,13 @@ import sys
 import time
 from datetime import datetime
 from pathlib import Path
+from typing import Optional
 
 from .background import BackgroundNode
 from .processes import ProcessGroup, executable, isolated_env
-from .scenario import Scenario, ScenarioError, load_scenario, params_file
+from .bag import STORAGES
+from .scenario import (Scenario, ScenarioError, find_scenario, load_scenario, params_file,
+                       scenario_name, shipped_scenarios)
 
 CONNECT_TIMEOUT_S = 60.0
 
@@ -55,8 +62,11 @@ class ClockWatch(BackgroundNode):
 
 
 def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool = True,
-        quiet: bool = False) -> dict:
-    """Run one scenario into out; returns the recorder's stats (and the metrics)."""
+        quiet: bool = False, storage: Optional[str] = None) -> dict:
+    """Run one scenario into out; returns the recorder's stats (and the metrics).
+
+    storage (mcap or sqlite3), when given, overrides the scenario's recorder section.
+    """
     say = (lambda m: None) if quiet else _say
     out = Path(out)
     if out.exists() and any(out.iterdir()):
@@ -69,9 +79,9 @@ def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool =
     files = {
         'simulator': (sim_params, 'simulator'),
         'controller': (scenario.controller, 'controller'),
-        'recorder': ({'bag': str(out / 'bag'), 'storage': 'mcap', 'topics': list(scenario.record),
-                      'overwrite': False, 'stats_file': str(out / 'recorder_stats.json')},
-                     'recorder'),
+        'recorder': ({**scenario.recorder, **({'storage': storage} if storage else {}),
+                      'bag': str(out / 'bag'), 'topics': list(scenario.record),
+                      'stats_file': str(out / 'recorder_stats.json')}, 'recorder'),
     }
     for name, (params, _) in files.items():
         (out / 'params' / f'{name}.yaml').write_text(params_file(params))
@@ -163,27 +173,27 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog='experiment', description=__doc__.split('\n\n')[0],
                                  epilog='Shipped scenarios: ros2 pkg prefix rrp3_sim, then '
                                  'share/rrp3_sim/config/scenarios/ (or `experiment --list`).')
-    ap.add_argument('scenario', nargs='?', help='scenario YAML file, or the name of a shipped one')
+    ap.add_argument('scenario', nargs='?',
+                    help='scenario YAML file, or a shipped scenario\'s name or file stem')
     ap.add_argument('--out', type=Path, help='output directory (default: runs/<time>/<name>)')
+    ap.add_argument('--storage', choices=tuple(STORAGES),
+                    help='bag storage (default: the scenario\'s recorder.storage, else mcap)')
     ap.add_argument('--overwrite', action='store_true', help='replace an existing output directory')
     ap.add_argument('--no-analysis', action='store_true', help='record only')
     ap.add_argument('--list', action='store_true', help='list the shipped scenarios and exit')
     args = ap.parse_args(argv)
-    from .scenario import shipped_scenarios
     if args.list:
-        for p in shipped_scenarios():
-            print(p.stem, '\t', p)
+        rows = [(scenario_name(p), p.stem, str(p)) for p in shipped_scenarios()]
+        w = [max(len(r[i]) for r in rows + [('NAME', 'STEM', '')]) for i in range(2)]
+        for r in [('NAME', 'STEM', 'FILE')] + rows:
+            print(f'{r[0]:<{w[0]}}  {r[1]:<{w[1]}}  {r[2]}')
         return 0
     if not args.scenario:
         ap.error('a scenario is required (see --list)')
-    path = Path(args.scenario)
-    if not path.exists():
-        named = [p for p in shipped_scenarios() if p.stem == args.scenario]
-        path = named[0] if named else path
     try:
-        scenario = load_scenario(path)
+        scenario = load_scenario(find_scenario(args.scenario))
         out = args.out or Path('runs') / datetime.now().strftime('%Y%m%d_%H%M%S') / scenario.name
-        run(scenario, out, args.overwrite, not args.no_analysis)
+        run(scenario, out, args.overwrite, not args.no_analysis, storage=args.storage)
     except (ScenarioError, ExperimentError) as e:
         print(f'[experiment] error: {e}', file=sys.stderr)
         return 2

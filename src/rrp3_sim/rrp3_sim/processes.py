@@ -80,16 +80,41 @@ def isolated_env(base: Optional[dict] = None) -> tuple[dict, Optional[DomainLeas
     return env, lease
 
 
-def executable(name: str) -> str:
-    """The path of one of the suite's console scripts, beside this interpreter."""
-    p = Path(sys.executable).parent / name
-    if p.exists():
-        return str(p)
-    from shutil import which
-    found = which(name)
-    if found is None:
-        raise FileNotFoundError(f'executable {name!r} not found beside {sys.executable} or on PATH')
-    return found
+#: The package of each of the suite's executables (its setup.py entry points).
+EXECUTABLE_PACKAGES = {
+    'controller': 'rrp3_controllers',
+    'simulator': 'rrp3_sim', 'recorder': 'rrp3_sim', 'experiment': 'rrp3_sim',
+    'analyze': 'rrp3_sim', 'demo': 'rrp3_sim',
+}
+
+
+def executable(name: str, package: Optional[str] = None) -> str:
+    """The path of one of the suite's executables, found as ``ros2 run`` finds it.
+
+    1. ``<prefix>/lib/<package>/<name>``, the prefix from the ament index
+       (a colcon install, with its setup.bash sourced);
+    2. beside this interpreter (a venv's bin/, where pip puts console scripts).
+
+    PATH is not searched: the executable found belongs to the packages this
+    interpreter runs. FileNotFoundError naming every place tried otherwise.
+    """
+    package = package or EXECUTABLE_PACKAGES.get(name)
+    tried = []
+    if package is not None:
+        try:
+            from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+            try:
+                tried.append(Path(get_package_prefix(package)) / 'lib' / package / name)
+            except (PackageNotFoundError, OSError, ValueError):
+                pass     # not in the index, or AMENT_PREFIX_PATH unset
+        except ImportError:
+            pass
+    tried.append(Path(sys.executable).parent / name)
+    for p in tried:
+        if p.is_file() and os.access(p, os.X_OK):
+            return str(p)
+    raise FileNotFoundError(f'executable {name!r} (package {package}) not found; looked at: '
+                            + ', '.join(map(str, tried)))
 
 
 class NodeProcess:

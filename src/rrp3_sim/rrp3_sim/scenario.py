@@ -12,6 +12,8 @@ A scenario file (see config/scenarios/*.yaml)::
       controller: joint_pd_gravity   # the law
       q_desired: [0.6, -0.05, 0.4]   # the reference
     record: [/joint_states, ...]     # optional; default: all the suite's topics
+    recorder:                        # optional: recorder parameters (recorder --help)
+      storage: sqlite3               #   but bag, stats_file, topics (= record)
 
 Values not given keep the nodes' defaults (their config YAMLs). Lockstep is
 the default mode of a scenario, so that a rerun gives the same bag. Every key
@@ -30,9 +32,11 @@ from rrp3_description.resources import flatten, load_parameter_defaults
 
 from .bag import SUITE_TOPICS
 
-TOP_KEYS = {'name', 'description', 'duration', 'simulator', 'controller', 'record'}
+TOP_KEYS = {'name', 'description', 'duration', 'simulator', 'controller', 'record', 'recorder'}
 #: Simulator parameters the runner sets itself.
 RUNNER_OWNED = {'end_time', 'min_subscribers'}
+#: Recorder parameters the runner sets itself (topics come from `record:`).
+RECORDER_RUNNER_OWNED = {'bag', 'stats_file', 'topics'}
 
 
 class ScenarioError(ValueError):
@@ -48,6 +52,7 @@ class Scenario:
     simulator: dict = field(default_factory=dict)    #: resolved: every parameter, dotted names
     controller: dict = field(default_factory=dict)   #: resolved: every parameter, dotted names
     record: tuple = tuple(SUITE_TOPICS)
+    recorder: dict = field(default_factory=dict)     #: resolved, without the runner-owned ones
 
     @property
     def law(self) -> str:
@@ -110,6 +115,25 @@ def _resolve_controller(path: Path, given: dict) -> dict:
     return resolved
 
 
+def _resolve_recorder(path: Path, given: dict) -> dict:
+    from .nodes.recorder import build
+    defaults = load_parameter_defaults('rrp3_sim', 'recorder.yaml')
+    flat = flatten(given)
+    for k in flat:
+        if k not in defaults:
+            _fail(path, f'recorder.{k}', 'unknown parameter; expected one of '
+                  + ', '.join(sorted(set(defaults) - RECORDER_RUNNER_OWNED)))
+        if k in RECORDER_RUNNER_OWNED:
+            _fail(path, f'recorder.{k}', 'set by the experiment runner'
+                  + (' (from record:)' if k == 'topics' else '') + '; remove it')
+    resolved = {**defaults, **flat}
+    try:
+        build(resolved)
+    except ParameterValueError as e:
+        _fail(path, 'recorder', str(e))
+    return {k: v for k, v in resolved.items() if k not in RECORDER_RUNNER_OWNED}
+
+
 def load_scenario(path) -> Scenario:
     """Read and validate a scenario file."""
     path = Path(path)
@@ -127,8 +151,8 @@ def load_scenario(path) -> Scenario:
     duration = doc.get('duration')
     if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not duration > 0:
         _fail(path, 'duration', f'expected seconds of simulation time > 0, got {duration!r}')
-    for k in ('simulator', 'controller'):
-        if not isinstance(doc.get(k, {}), dict):
+    for k in ('simulator', 'controller', 'recorder'):
+        if not isinstance(doc.get(k) or {}, dict):
             _fail(path, k, f'expected a mapping of {k} parameters')
     record = doc.get('record', list(SUITE_TOPICS))
     if not isinstance(record, list) or not record or not all(
@@ -142,7 +166,8 @@ def load_scenario(path) -> Scenario:
         duration=float(duration),
         simulator=_resolve_simulator(path, doc.get('simulator', {})),
         controller=_resolve_controller(path, doc.get('controller') or {}),
-        record=tuple(record))
+        record=tuple(record),
+        recorder=_resolve_recorder(path, doc.get('recorder') or {}))
 
 
 def params_file(node_params: dict) -> str:
@@ -169,3 +194,28 @@ def shipped_scenarios() -> list[Path]:
     from rrp3_description.resources import share_file
     d = share_file('rrp3_sim', 'config', 'scenarios')
     return sorted(d.glob('*.yaml'))
+
+
+def scenario_name(path: Path) -> str:
+    """A scenario file's `name:` (its stem when it has none or cannot be read)."""
+    try:
+        doc = yaml.safe_load(path.read_text(encoding='utf-8'))
+    except (OSError, yaml.YAMLError):
+        return path.stem
+    name = doc.get('name') if isinstance(doc, dict) else None
+    return name if isinstance(name, str) and name else path.stem
+
+
+def find_scenario(arg: str) -> Path:
+    """A scenario given on the command line: a file, or a shipped scenario's
+    `name:` or file stem. ScenarioError listing the shipped names otherwise."""
+    path = Path(arg)
+    if path.exists():
+        return path
+    shipped = shipped_scenarios()
+    for p in shipped:
+        if arg in (p.stem, scenario_name(p)):
+            return p
+    raise ScenarioError(f'{arg}: no such file, nor a shipped scenario of that name or stem; '
+                        'shipped: ' + ', '.join(scenario_name(p) for p in shipped)
+                        + ' (see experiment --list)')

@@ -1,6 +1,14 @@
-"""Bags: written with rosbags, read back, and the clear errors."""
+"""Bags: written as rosbag2 Jazzy writes them, read back, and the clear errors.
+
+The MCAP checks read the file with the `mcap` library and walk its records
+themselves (CRCs recomputed here), independently of the writer.
+"""
+import struct
+import zlib
+
 import numpy as np
 import pytest
+import yaml
 
 from rrp3_sim.bag import BagError, BagWriter, cdr_length, read_bag, typestore
 
@@ -70,3 +78,182 @@ def test_missing_empty_and_corrupt_bags(tmp_path):
     f.write_bytes(bytes(data[:len(data) // 2]))
     with pytest.raises(BagError, match='cannot read the bag'):
         read_bag(tmp_path / 'c')
+
+
+# --- MCAP as rosbag2 Jazzy's MCAP storage plugin writes it -------------------
+
+OP_CHUNK, OP_DATA_END, OP_FOOTER = 0x06, 0x0F, 0x02
+
+
+def _records(data: bytes):
+    """(opcode, offset, content) of every top-level record of an MCAP file."""
+    assert data[:8] == b'\x89MCAP0\r\n' and data[-8:] == b'\x89MCAP0\r\n'
+    pos = 8
+    while pos < len(data) - 8:
+        op, n = struct.unpack_from('<BQ', data, pos)
+        yield op, pos, data[pos + 9:pos + 9 + n]
+        pos += 9 + n
+
+
+def check_mcap(path):
+    """Every CRC present and right, log times non-decreasing; returns the mcap summary."""
+    from mcap.reader import make_reader
+    from mcap.stream_reader import StreamReader, get_chunk_data_stream
+    data = path.read_bytes()
+    recs = list(_records(data))
+    chunks = [(o, c) for op, o, c in recs if op == OP_CHUNK]
+    assert chunks
+    for _, c in chunks:
+        uncompressed_crc, = struct.unpack_from('<I', c, 24)
+        assert uncompressed_crc != 0
+    (de_off, de), = [(o, c) for op, o, c in recs if op == OP_DATA_END]
+    assert struct.unpack('<I', de)[0] == zlib.crc32(data[:de_off]) != 0
+    (_, footer), = [(o, c) for op, o, c in recs if op == OP_FOOTER]
+    summary_start, _, summary_crc = struct.unpack('<QQI', footer)
+    assert summary_crc == zlib.crc32(data[summary_start:len(data) - 8 - 4]) != 0
+    # The mcap library's own validation of the chunk CRCs (after decompression).
+    from mcap.records import Chunk
+    for rec in StreamReader(str(path), emit_chunks=True, validate_crcs=True).records:
+        if isinstance(rec, Chunk):
+            stream, n = get_chunk_data_stream(rec, validate_crc=True)
+            assert zlib.crc32(stream.read(n)) == rec.uncompressed_crc
+    with open(path, 'rb') as f:
+        reader = make_reader(f, validate_crcs=True)
+        times = [m.log_time for _, _, m in reader.iter_messages(log_time_order=False)]
+        assert times == sorted(times), 'log times decrease in file order'
+        return reader.get_header(), reader.get_summary(), list(reader.iter_metadata())
+
+
+def _write_interleaved(tmp_path, **kw):
+    """Joint states at 1 kHz; commands stamped with the state they answer,
+    arriving after the next state (as in a lockstep run)."""
+    ts = typestore()
+    w = BagWriter(tmp_path / 'b', qos_of=lambda topic: [_RELIABLE_QOS], **kw)
+    w.add_topic('/joint_states', 'sensor_msgs/msg/JointState')
+    w.add_topic('/effort_controller/commands', 'std_msgs/msg/Float64MultiArray')
+    w.add_topic('/ee_pose', 'geometry_msgs/msg/PoseStamped')      # never published
+    cmd = ts.types['std_msgs/msg/Float64MultiArray']
+    layout = ts.types['std_msgs/msg/MultiArrayLayout']
+    for k in range(400):
+        w.write('/joint_states', k * 1_000_000,
+                ts.serialize_cdr(_joint_state(ts, k), 'sensor_msgs/msg/JointState'))
+        if k:
+            w.write('/effort_controller/commands', (k - 1) * 1_000_000, ts.serialize_cdr(
+                cmd(layout([], 0), np.array([float(k), 0.0, 0.0])), 'std_msgs/msg/Float64MultiArray'))
+    w.close()
+    return w
+
+
+def _qos():
+    from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
+                                    QosReliability, QosTime)
+    inf = QosTime(9223372036, 854775807)
+    return Qos(QosHistory.KEEP_LAST, 10, QosReliability.RELIABLE, QosDurability.VOLATILE,
+               inf, inf, QosLiveliness.AUTOMATIC, inf, False)
+
+
+_RELIABLE_QOS = _qos()
+
+
+@pytest.mark.parametrize('compression', ['none', 'zstd', 'lz4'])
+def test_mcap_has_crcs_ordered_log_times_and_rosbag2_metadata(tmp_path, compression):
+    w = _write_interleaved(tmp_path, compression=compression)
+    assert w.late == {'/joint_states': 0, '/effort_controller/commands': 0, '/ee_pose': 0}
+    (f,) = (tmp_path / 'b').glob('*.mcap')
+    header, summary, metadata = check_mcap(f)
+    assert header.profile == 'ros2'
+    assert {c.compression for c in summary.chunk_indexes} == {'' if compression == 'none' else compression}
+    assert {s.name: s.encoding for s in summary.schemas.values()} == {
+        'sensor_msgs/msg/JointState': 'ros2msg', 'std_msgs/msg/Float64MultiArray': 'ros2msg',
+        'geometry_msgs/msg/PoseStamped': 'ros2msg'}
+    ts = typestore()
+    for ch in summary.channels.values():
+        assert ch.message_encoding == 'cdr'
+        assert ch.metadata['topic_type_hash'] == ts.hash_rihs01(summary.schemas[ch.schema_id].name)
+        assert ch.metadata['topic_type_hash'].startswith('RIHS01_')
+        (q,) = yaml.safe_load(ch.metadata['offered_qos_profiles'])
+        assert q['reliability'] == 'reliable' and q['history'] == 'keep_last' and q['depth'] == 10
+        assert q['deadline'] == {'sec': 9223372036, 'nsec': 854775807}
+    assert summary.statistics.message_count == 400 + 399
+    (record,) = [m for m in metadata if m.name == 'rosbag2']
+    meta = yaml.safe_load(record.metadata['serialized_metadata'])
+    assert meta == yaml.safe_load((tmp_path / 'b' / 'metadata.yaml').read_text())[
+        'rosbag2_bagfile_information']
+    assert meta['ros_distro'] == 'jazzy'
+    # and rosbags, an independent reader, takes it back whole
+    bag = read_bag(tmp_path / 'b')
+    assert bag.count('/joint_states') == 400 and bag.count('/effort_controller/commands') == 399
+
+
+#: The fields of metadata.yaml that rosbag2 Jazzy writes (rosbag2_storage's
+#: YAML encoding of BagMetadata version 9, TopicMetadata and QoS).
+JAZZY_BAG_FIELDS = {'version', 'storage_identifier', 'duration', 'starting_time', 'message_count',
+                    'topics_with_message_count', 'compression_format', 'compression_mode',
+                    'relative_file_paths', 'files', 'custom_data', 'ros_distro'}
+JAZZY_TOPIC_FIELDS = {'name', 'type', 'serialization_format', 'offered_qos_profiles',
+                      'type_description_hash'}
+JAZZY_QOS_FIELDS = {'history', 'depth', 'reliability', 'durability', 'deadline', 'lifespan',
+                    'liveliness', 'liveliness_lease_duration', 'avoid_ros_namespace_conventions'}
+
+
+def check_metadata_yaml(bag_dir, storage):
+    doc = yaml.safe_load((bag_dir / 'metadata.yaml').read_text())
+    assert set(doc) == {'rosbag2_bagfile_information'}
+    m = doc['rosbag2_bagfile_information']
+    assert set(m) == JAZZY_BAG_FIELDS
+    assert (m['version'], m['storage_identifier'], m['ros_distro']) == (9, storage, 'jazzy')
+    assert set(m['duration']) == {'nanoseconds'}
+    assert set(m['starting_time']) == {'nanoseconds_since_epoch'}
+    (f,) = m['files']
+    assert set(f) == {'path', 'starting_time', 'duration', 'message_count'}
+    assert m['relative_file_paths'] == [f['path']] and (bag_dir / f['path']).is_file()
+    assert f['message_count'] == m['message_count'] == sum(
+        t['message_count'] for t in m['topics_with_message_count'])
+    for t in m['topics_with_message_count']:
+        assert set(t) == {'topic_metadata', 'message_count'}
+        assert set(t['topic_metadata']) == JAZZY_TOPIC_FIELDS
+        assert t['topic_metadata']['serialization_format'] == 'cdr'
+        assert t['topic_metadata']['type_description_hash'].startswith('RIHS01_')
+        for q in t['topic_metadata']['offered_qos_profiles']:     # a list in version 9
+            assert set(q) == JAZZY_QOS_FIELDS
+            assert set(q['deadline']) == {'sec', 'nsec'}
+    return m
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_metadata_yaml_has_the_fields_rosbag2_jazzy_writes(tmp_path, storage):
+    _write_interleaved(tmp_path, storage=storage)
+    m = check_metadata_yaml(tmp_path / 'b', storage)
+    counts = {t['topic_metadata']['name']: t['message_count'] for t in m['topics_with_message_count']}
+    assert counts == {'/joint_states': 400, '/effort_controller/commands': 399, '/ee_pose': 0}
+    assert m['starting_time']['nanoseconds_since_epoch'] == 0
+    assert m['duration']['nanoseconds'] == 399_000_000
+    if storage == 'sqlite3':
+        import sqlite3
+        (db,) = (tmp_path / 'b').glob('*.db3')
+        with sqlite3.connect(db) as con:
+            assert con.execute('SELECT ros_distro FROM schema').fetchall() == [('jazzy',)]
+            (text,), = con.execute('SELECT metadata FROM metadata').fetchall()
+        assert yaml.safe_load(text)['ros_distro'] == 'jazzy'
+
+
+def test_a_message_later_than_the_reorder_window_is_written_in_order_and_counted(tmp_path):
+    ts = typestore()
+    w = BagWriter(tmp_path / 'b', reorder_window_ns=2_000_000)
+    w.add_topic('/joint_states', 'sensor_msgs/msg/JointState')
+    raw = lambda k: ts.serialize_cdr(_joint_state(ts, k), 'sensor_msgs/msg/JointState')  # noqa: E731
+    for k in (0, 3, 1, 10, 2, 11):       # 1 is within 2 ms of 3; 2 comes 8 ms too late
+        w.write('/joint_states', k * 1_000_000, raw(k))
+    w.close()
+    assert w.late == {'/joint_states': 1}
+    (f,) = (tmp_path / 'b').glob('*.mcap')
+    check_mcap(f)
+    assert [t for t, _ in read_bag(tmp_path / 'b').topics['/joint_states']] == [
+        0, 1_000_000, 3_000_000, 3_000_000, 10_000_000, 11_000_000]
+
+
+def test_bad_compression_is_refused_with_the_reason(tmp_path):
+    with pytest.raises(BagError, match='compression must be one of none, zstd, lz4'):
+        BagWriter(tmp_path / 'b', compression='gzip')
+    with pytest.raises(BagError, match='sqlite3 use compression none'):
+        BagWriter(tmp_path / 'c', storage='sqlite3', compression='zstd')

@@ -1,8 +1,12 @@
-"""The isolation every rrp3 run gets by default (processes.isolated_env)."""
+"""The isolation every rrp3 run gets by default (processes.isolated_env), and
+how the suite's executables are found (processes.executable)."""
+import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from rrp3_sim.processes import isolated_env, lease_domain
+import pytest
+
+from rrp3_sim.processes import executable, isolated_env, lease_domain
 
 NS = {'f': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
 
@@ -43,3 +47,33 @@ def test_a_released_domain_is_handed_out_again():
             assert (a.domain_id, b.domain_id) == (7, 6)
     with lease_domain(range(7, 5, -1)) as c:
         assert c.domain_id == 7
+
+
+def _fake_colcon_prefix(root: Path, package: str, name: str) -> Path:
+    """A colcon install's layout of one package: its ament index marker and lib/<pkg>/<exe>."""
+    (root / 'share/ament_index/resource_index/packages').mkdir(parents=True)
+    (root / 'share/ament_index/resource_index/packages' / package).write_text('')
+    exe = root / 'lib' / package / name
+    exe.parent.mkdir(parents=True)
+    exe.write_text('#!/bin/sh\n')
+    exe.chmod(0o755)
+    return exe
+
+
+def test_executables_are_found_in_a_colcon_install_through_the_ament_index(tmp_path, monkeypatch):
+    exe = _fake_colcon_prefix(tmp_path / 'install' / 'rrp3_sim', 'rrp3_sim', 'recorder')
+    monkeypatch.setenv('AMENT_PREFIX_PATH', str(tmp_path / 'install' / 'rrp3_sim'))
+    monkeypatch.setenv('PATH', '/nonexistent')
+    assert executable('recorder') == str(exe)
+    # controller lives in rrp3_controllers, which this prefix does not hold:
+    # found beside the interpreter (the venv), never through PATH.
+    assert executable('controller') == str(Path(sys.executable).parent / 'controller')
+
+
+def test_without_an_index_the_venv_is_used_and_a_missing_executable_names_where_it_looked(
+        monkeypatch, tmp_path):
+    monkeypatch.delenv('AMENT_PREFIX_PATH', raising=False)
+    assert executable('simulator') == str(Path(sys.executable).parent / 'simulator')
+    monkeypatch.setenv('AMENT_PREFIX_PATH', str(tmp_path))
+    with pytest.raises(FileNotFoundError, match=r"'no_such_exe'.*looked at: .*no_such_exe"):
+        executable('no_such_exe', 'rrp3_sim')

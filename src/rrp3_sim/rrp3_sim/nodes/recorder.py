@@ -1,10 +1,13 @@
-"""The recorder node: the suite's topics into a rosbag2 bag (rosbags, MCAP or sqlite3).
+"""The recorder node: the suite's topics into a rosbag2 bag (MCAP or sqlite3).
 
 Writes the CDR bytes as received (no re-serialisation), with each message's
 log time = its simulation time: the header stamp, the Clock's time, or for a
 Float64MultiArray the stamp of its lockstep tag (else the latest /clock).
 A message repeating the previous stamp on its topic (the simulator re-sends
-its first state until a controller answers) is written once.
+its first state until a controller answers) is written once. The bag is
+what rosbag2 Jazzy writes (see rrp3_sim.bag): each topic with its
+publishers' QoS, log times in order across topics (a reorder window of
+reorder_window s), CRCs, optional zstd/lz4 chunk compression.
 
 On SIGINT or SIGTERM it drains what is still arriving, closes the bag (so it
 stays readable with every message up to the signal) and reports received
@@ -29,7 +32,7 @@ from rrp3_controllers.validation import ParameterValueError
 from rrp3_description import interfaces as itf
 from rrp3_description.resources import load_parameter_defaults
 
-from ..bag import STORAGES, SUITE_TOPICS, BagError, BagWriter, typestore
+from ..bag import COMPRESSIONS, STORAGES, SUITE_TOPICS, BagError, BagWriter, typestore
 
 SPECS = (
     ParamSpec('bag', 'Output bag directory; empty = rrp3_<date>_<time> in the working directory.',
@@ -40,6 +43,10 @@ SPECS = (
     ParamSpec('overwrite', 'Replace an existing bag at that path.', read_only=True),
     ParamSpec('stats_file', 'Also write the received/written counts as JSON here (empty = no).',
               read_only=True),
+    ParamSpec('compression', 'MCAP chunk compression: none, zstd or lz4 (mcap storage only).',
+              read_only=True),
+    ParamSpec('reorder_window', 's of log time a message waits for earlier ones of other '
+              'topics, so that log times are non-decreasing in the file (>= 0).', read_only=True),
 )
 
 
@@ -48,13 +55,37 @@ def build(p: dict) -> dict:
     for t in topics:
         if not isinstance(t, str) or not t.startswith('/'):
             raise ParameterValueError(f'topics: {t!r} is not an absolute topic name')
+    storage = v.choice('storage', p['storage'], tuple(STORAGES))
+    compression = v.choice('compression', p['compression'], COMPRESSIONS)
+    if compression != 'none' and storage != 'mcap':
+        raise ParameterValueError(f'compression: {compression} compresses MCAP chunks; '
+                                  f'storage {storage} takes none')
+    window = p['reorder_window']
+    if isinstance(window, bool) or not isinstance(window, (int, float)) or not 0 <= window <= 60:
+        raise ParameterValueError(f'reorder_window: expected seconds in [0, 60], got {window!r}')
     return {
         'bag': str(p['bag']) or datetime.now().strftime('rrp3_%Y%m%d_%H%M%S'),
-        'storage': v.choice('storage', p['storage'], tuple(STORAGES)),
+        'storage': storage,
+        'compression': compression,
+        'reorder_window_ns': int(round(float(window) * 1e9)),
         'topics': topics,
         'overwrite': bool(p['overwrite']),
         'stats_file': str(p['stats_file']),
     }
+
+
+def rosbags_qos(q):
+    """An rclpy QoSProfile as rosbags' Qos (what rrp3_sim.bag serialises)."""
+    from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
+                                    QosReliability, QosTime)
+
+    def time_of(d):
+        sec, nsec = divmod(d.nanoseconds, 1_000_000_000)
+        return QosTime(sec, nsec)
+    return Qos(QosHistory[q.history.name], q.depth, QosReliability[q.reliability.name],
+               QosDurability[q.durability.name], time_of(q.deadline), time_of(q.lifespan),
+               QosLiveliness[q.liveliness.name], time_of(q.liveliness_lease_duration),
+               bool(q.avoid_ros_namespace_conventions))
 
 
 def message_class(typename: str):
@@ -95,7 +126,8 @@ class RecorderNode:
         self.params = ValidatedParameters(self.node, defaults, SPECS, build)
         s = self.params.settings
         try:
-            self.bag = BagWriter(Path(s['bag']), s['storage'], s['overwrite'])
+            self.bag = BagWriter(Path(s['bag']), s['storage'], s['overwrite'], s['compression'],
+                                 s['reorder_window_ns'], qos_of=self.offered_qos)
         except BagError as e:
             raise ParameterValueError(f'bag: {e}') from None
         self.path = Path(s['bag'])
@@ -118,6 +150,10 @@ class RecorderNode:
             self.node.create_subscription(message_class(typename), topic,
                                           self._callback(topic, typename), qos, raw=True)
         self.log.info(f'recording {", ".join(self.received)} to {self.path} ({s["storage"]})')
+
+    def offered_qos(self, topic: str) -> list:
+        """The QoS profiles of the topic's publishers now on the graph, as rosbags' Qos."""
+        return [rosbags_qos(i.qos_profile) for i in self.node.get_publishers_info_by_topic(topic)]
 
     def _typename(self, topic: str):
         if topic in SUITE_TOPICS:
@@ -165,6 +201,7 @@ class RecorderNode:
     def stats(self) -> dict:
         return {'bag': str(self.path), 'received': dict(self.received),
                 'written': dict(self.bag.written), 'duplicates_skipped': dict(self.duplicates),
+                'late': dict(self.bag.late),
                 'failed': dict(self.failed),
                 'lost': sum(self.failed.values())}
 
