@@ -1,14 +1,12 @@
 """Bags: written as rosbag2 Jazzy writes them, read back, and the clear errors.
 
-The MCAP checks read the file with the `mcap` library and walk its records
-themselves (CRCs recomputed here), independently of the writer.
+The MCAP checks (fixtures/bagcheck.py) read the file with the `mcap` library
+and walk its records themselves (CRCs recomputed), independently of the writer.
 """
-import struct
-import zlib
-
 import numpy as np
 import pytest
 import yaml
+from bagcheck import check_mcap, check_metadata_yaml
 
 from rrp3_sim.bag import BagError, BagWriter, cdr_length, read_bag, typestore
 
@@ -82,48 +80,6 @@ def test_missing_empty_and_corrupt_bags(tmp_path):
 
 # --- MCAP as rosbag2 Jazzy's MCAP storage plugin writes it -------------------
 
-OP_CHUNK, OP_DATA_END, OP_FOOTER = 0x06, 0x0F, 0x02
-
-
-def _records(data: bytes):
-    """(opcode, offset, content) of every top-level record of an MCAP file."""
-    assert data[:8] == b'\x89MCAP0\r\n' and data[-8:] == b'\x89MCAP0\r\n'
-    pos = 8
-    while pos < len(data) - 8:
-        op, n = struct.unpack_from('<BQ', data, pos)
-        yield op, pos, data[pos + 9:pos + 9 + n]
-        pos += 9 + n
-
-
-def check_mcap(path):
-    """Every CRC present and right, log times non-decreasing; returns the mcap summary."""
-    from mcap.reader import make_reader
-    from mcap.stream_reader import StreamReader, get_chunk_data_stream
-    data = path.read_bytes()
-    recs = list(_records(data))
-    chunks = [(o, c) for op, o, c in recs if op == OP_CHUNK]
-    assert chunks
-    for _, c in chunks:
-        uncompressed_crc, = struct.unpack_from('<I', c, 24)
-        assert uncompressed_crc != 0
-    (de_off, de), = [(o, c) for op, o, c in recs if op == OP_DATA_END]
-    assert struct.unpack('<I', de)[0] == zlib.crc32(data[:de_off]) != 0
-    (_, footer), = [(o, c) for op, o, c in recs if op == OP_FOOTER]
-    summary_start, _, summary_crc = struct.unpack('<QQI', footer)
-    assert summary_crc == zlib.crc32(data[summary_start:len(data) - 8 - 4]) != 0
-    # The mcap library's own validation of the chunk CRCs (after decompression).
-    from mcap.records import Chunk
-    for rec in StreamReader(str(path), emit_chunks=True, validate_crcs=True).records:
-        if isinstance(rec, Chunk):
-            stream, n = get_chunk_data_stream(rec, validate_crc=True)
-            assert zlib.crc32(stream.read(n)) == rec.uncompressed_crc
-    with open(path, 'rb') as f:
-        reader = make_reader(f, validate_crcs=True)
-        times = [m.log_time for _, _, m in reader.iter_messages(log_time_order=False)]
-        assert times == sorted(times), 'log times decrease in file order'
-        return reader.get_header(), reader.get_summary(), list(reader.iter_metadata())
-
-
 def _write_interleaved(tmp_path, **kw):
     """Joint states at 1 kHz; commands stamped with the state they answer,
     arriving after the next state (as in a lockstep run)."""
@@ -183,41 +139,6 @@ def test_mcap_has_crcs_ordered_log_times_and_rosbag2_metadata(tmp_path, compress
     # and rosbags, an independent reader, takes it back whole
     bag = read_bag(tmp_path / 'b')
     assert bag.count('/joint_states') == 400 and bag.count('/effort_controller/commands') == 399
-
-
-#: The fields of metadata.yaml that rosbag2 Jazzy writes (rosbag2_storage's
-#: YAML encoding of BagMetadata version 9, TopicMetadata and QoS).
-JAZZY_BAG_FIELDS = {'version', 'storage_identifier', 'duration', 'starting_time', 'message_count',
-                    'topics_with_message_count', 'compression_format', 'compression_mode',
-                    'relative_file_paths', 'files', 'custom_data', 'ros_distro'}
-JAZZY_TOPIC_FIELDS = {'name', 'type', 'serialization_format', 'offered_qos_profiles',
-                      'type_description_hash'}
-JAZZY_QOS_FIELDS = {'history', 'depth', 'reliability', 'durability', 'deadline', 'lifespan',
-                    'liveliness', 'liveliness_lease_duration', 'avoid_ros_namespace_conventions'}
-
-
-def check_metadata_yaml(bag_dir, storage):
-    doc = yaml.safe_load((bag_dir / 'metadata.yaml').read_text())
-    assert set(doc) == {'rosbag2_bagfile_information'}
-    m = doc['rosbag2_bagfile_information']
-    assert set(m) == JAZZY_BAG_FIELDS
-    assert (m['version'], m['storage_identifier'], m['ros_distro']) == (9, storage, 'jazzy')
-    assert set(m['duration']) == {'nanoseconds'}
-    assert set(m['starting_time']) == {'nanoseconds_since_epoch'}
-    (f,) = m['files']
-    assert set(f) == {'path', 'starting_time', 'duration', 'message_count'}
-    assert m['relative_file_paths'] == [f['path']] and (bag_dir / f['path']).is_file()
-    assert f['message_count'] == m['message_count'] == sum(
-        t['message_count'] for t in m['topics_with_message_count'])
-    for t in m['topics_with_message_count']:
-        assert set(t) == {'topic_metadata', 'message_count'}
-        assert set(t['topic_metadata']) == JAZZY_TOPIC_FIELDS
-        assert t['topic_metadata']['serialization_format'] == 'cdr'
-        assert t['topic_metadata']['type_description_hash'].startswith('RIHS01_')
-        for q in t['topic_metadata']['offered_qos_profiles']:     # a list in version 9
-            assert set(q) == JAZZY_QOS_FIELDS
-            assert set(q['deadline']) == {'sec', 'nsec'}
-    return m
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])

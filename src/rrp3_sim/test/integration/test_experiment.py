@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from bagcheck import check_mcap, check_metadata_yaml
 
 from rrp3_sim.processes import executable
 from rrp3_sim.scenario import shipped_scenarios
@@ -75,6 +76,20 @@ def test_scenario_end_to_end_bag_read_by_rosbags_and_mcap(ros, tmp_path):
     counts = {t: len(m) for t, m in bag.topics.items()}
     assert counts == stats['written']
     assert read_mcap(out / 'bag') == stats['written']
+    # As rosbag2 Jazzy writes it: CRCs, log times in order, the metadata; and
+    # each topic with the QoS its publisher really offered.
+    (f,) = (out / 'bag').glob('*.mcap')
+    header, summary, records = check_mcap(f)
+    assert header.profile == 'ros2' and [r.name for r in records] == ['rosbag2']
+    meta = check_metadata_yaml(out / 'bag', 'mcap')
+    assert stats['late'] == {t: 0 for t in stats['written']}
+    for t in meta['topics_with_message_count']:
+        (qos,) = t['topic_metadata']['offered_qos_profiles']    # one publisher each
+        assert qos['reliability'] in ('reliable', 'best_effort') and qos['depth'] > 0
+        if t['topic_metadata']['name'] == '/joint_states':      # what lockstep relies on
+            assert qos['reliability'] == 'reliable'
+        ch, = [c for c in summary.channels.values() if c.topic == t['topic_metadata']['name']]
+        assert yaml.safe_load(ch.metadata['offered_qos_profiles']) == [qos]
     # Every step is there: 1.5 s at 1 kHz is states 0..1500, in order, log time = sim time.
     js = bag.topics['/joint_states']
     assert [t for t, _ in js] == [k * 1_000_000 for k in range(1501)]
