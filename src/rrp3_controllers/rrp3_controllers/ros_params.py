@@ -58,11 +58,27 @@ def print_help_if_asked(argv: list[str], text: Callable[[], str]) -> None:
         raise SystemExit(0)
 
 
+def _as_declared(param, declared):
+    """param with an integer (array) value taken as the double (array) a
+    parameter declared a double (array) wants, as `ros2 param set /n x 3000`
+    and params files with `3000` or `[1, 2, 3]` give; else param as it is."""
+    from rclpy.parameter import Parameter
+    T = Parameter.Type
+    if declared == T.DOUBLE and param.type_ == T.INTEGER:
+        return Parameter(param.name, T.DOUBLE, float(param.value))
+    if declared == T.DOUBLE_ARRAY and param.type_ == T.INTEGER_ARRAY:
+        return Parameter(param.name, T.DOUBLE_ARRAY, [float(x) for x in param.value])
+    return param
+
+
 class ValidatedParameters(Generic[T]):
     """Declares a node's parameters and keeps its settings valid.
 
-    build(values) -> settings must raise ParameterValueError for an invalid set.
-    on_change(settings) is called after an accepted runtime change.
+    Each parameter is declared with the type of its default (an integer given
+    for a double is taken as that double, and the parameter stays a double;
+    another type is refused). build(values) -> settings must raise
+    ParameterValueError for an invalid set. on_change(settings) is called
+    after an accepted runtime change.
     """
 
     def __init__(self, node, defaults: dict, specs: Iterable[ParamSpec],
@@ -75,12 +91,25 @@ class ValidatedParameters(Generic[T]):
         missing = set(self._specs) - set(defaults)
         if missing:
             raise KeyError(f'no default for parameters {sorted(missing)}')
+        from rclpy.parameter import Parameter
+
         self._build = build
         self._on_change = on_change
+        self._types = {n: Parameter.Type.from_parameter_value(defaults[n]) for n in self._specs}
+        overrides = getattr(node, '_parameter_overrides', {}) or {}
         for name, spec in self._specs.items():
-            node.declare_parameter(name, defaults[name], ParameterDescriptor(
-                description=spec.description, read_only=spec.read_only,
-                dynamic_typing=True))
+            value = defaults[name]
+            if name in overrides:       # --ros-args -p / --params-file
+                given = _as_declared(overrides[name], self._types[name])
+                if given.type_ != self._types[name]:
+                    raise ParameterValueError(
+                        f'{name} must be of type {self._types[name].name.lower()} (as its '
+                        f'default {defaults[name]!r}), got {given.value!r}')
+                value = given.value
+            node.declare_parameter(name, value, ParameterDescriptor(
+                description=spec.description, read_only=spec.read_only),
+                ignore_override=True)
+        node.add_pre_set_parameters_callback(self._pre_set)
         self._warn_unknown()
         self.values = {n: node.get_parameter(n).value for n in self._specs}
         self.settings: T = build(dict(self.values))   # may raise ParameterValueError
@@ -93,6 +122,9 @@ class ValidatedParameters(Generic[T]):
                 self._node.get_logger().warning(
                     f'ignoring unknown parameter "{name}"; valid ones: '
                     + ', '.join(sorted(self._specs)))
+
+    def _pre_set(self, params):
+        return [_as_declared(p, self._types.get(p.name)) for p in params]
 
     def _on_set(self, params):
         from rcl_interfaces.msg import SetParametersResult

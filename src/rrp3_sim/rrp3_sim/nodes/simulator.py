@@ -124,15 +124,15 @@ def build_settings(p: dict) -> SimSettings:
         friction = None
     else:
         friction = v.vector('friction_viscous', friction, 3, minimum=0.0)
-    wall = None
-    if bool(p['wall.enabled']):
-        try:
-            wall = Wall(tuple(v.vector('wall.point', p['wall.point'])),
-                        tuple(v.vector('wall.normal', p['wall.normal'])),
-                        v.scalar('wall.stiffness', p['wall.stiffness']),
-                        v.scalar('wall.damping', p['wall.damping']))
-        except WallError as e:
-            raise ParameterValueError(str(e)) from None
+    try:     # validated whether enabled or not: enabling it later must not be the first check
+        wall = Wall(tuple(v.vector('wall.point', p['wall.point'])),
+                    tuple(v.vector('wall.normal', p['wall.normal'])),
+                    v.scalar('wall.stiffness', p['wall.stiffness']),
+                    v.scalar('wall.damping', p['wall.damping']))
+    except WallError as e:
+        raise ParameterValueError(str(e)) from None
+    if not bool(p['wall.enabled']):
+        wall = None
     seed = p['ft_sensor.seed']
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ParameterValueError(f'ft_sensor.seed must be an integer >= 0, got {seed!r}')

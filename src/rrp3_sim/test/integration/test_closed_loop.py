@@ -210,6 +210,8 @@ def test_bad_parameters_are_refused_with_the_reason(ros):
             ('controller', {'controller': 'pid'}, ['unknown law', 'joint_pd_gravity']),
             ('controller', {'kp': [1.0, -1.0, 1.0]}, ['kp must be >= 0']),
             ('simulator', {'rate': -5.0}, ['rate must be > 0']),
+            ('simulator', {'wall.stiffness': -5.0}, ['wall.stiffness must be finite and >= 0']),
+            ('simulator', {'wall.stiffness': 'stiff'}, ['wall.stiffness must be of type double']),
             ('simulator', {'initial_positions': [0.0, 0.2, 0.0]}, ['outside the limits'])):
         child = ros.start(f'bad_{exe}', exe, params=params)
         child.proc.wait(timeout=30)
@@ -219,23 +221,40 @@ def test_bad_parameters_are_refused_with_the_reason(ros):
     # At run time: a set is refused with the reason, and the node keeps running.
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters
-    sim = ros.start('simulator', 'simulator', params={'wall.enabled': True})
+    # the wall off (its default); an integer for a double, as a user types it
+    sim = ros.start('simulator', 'simulator', params={'wall.damping': 30})
     probe = ros.probe()
     client = probe.node.create_client(SetParameters, '/simulator/set_parameters')
     assert client.wait_for_service(timeout_sec=20)
 
     def set_param(name, value):
-        req = SetParameters.Request(parameters=[Parameter(name=name, value=ParameterValue(
-            type=ParameterType.PARAMETER_DOUBLE, double_value=value))])
-        fut = client.call_async(req)
+        if isinstance(value, list):
+            pv = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=value)
+        elif isinstance(value, int):      # what `ros2 param set /simulator name 3000` sends
+            pv = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
+        else:
+            pv = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+        fut = client.call_async(SetParameters.Request(parameters=[Parameter(name=name, value=pv)]))
         end = time.monotonic() + 10
         while not fut.done() and time.monotonic() < end:
             time.sleep(0.01)
         return fut.result().results[0]
+    # validated although the wall is off
     r = set_param('wall.stiffness', -5.0)
     assert not r.successful and 'wall.stiffness must be finite and >= 0' in r.reason
+    r = set_param('wall.normal', [0.0, 0.0, 0.0])
+    assert not r.successful and 'wall.normal must be non-zero' in r.reason
     r = set_param('rate', 10.0)
     assert not r.successful          # read-only
-    r = set_param('wall.stiffness', 1500.0)
-    assert r.successful
+    r = set_param('wall.stiffness', 3000)       # an integer: taken as 3000.0, stays a double
+    assert r.successful, r.reason
+    from rcl_interfaces.srv import GetParameters
+    get = probe.node.create_client(GetParameters, '/simulator/get_parameters')
+    assert get.wait_for_service(timeout_sec=20)
+    fut = get.call_async(GetParameters.Request(names=['wall.stiffness']))
+    end = time.monotonic() + 10
+    while not fut.done() and time.monotonic() < end:
+        time.sleep(0.01)
+    (value,) = fut.result().values
+    assert (value.type, value.double_value) == (ParameterType.PARAMETER_DOUBLE, 3000.0)
     assert sim.alive(), sim.output()

@@ -1,0 +1,72 @@
+"""Node parameters as users set them (ros_params.ValidatedParameters), in-process.
+
+`ros2 param set /n x 3000` and a params file with `3000` send an INTEGER: a
+double parameter takes it as the double and stays a double. Another type is
+refused with the reason.
+"""
+import pytest
+
+from rrp3_controllers.ros_params import ParamSpec, ValidatedParameters
+from rrp3_controllers.validation import ParameterValueError
+from rrp3_sim.processes import lease_domain
+
+DEFAULTS = {'stiffness': 2000.0, 'point': [0.0, -0.45, 0.15], 'seed': 0, 'mode': 'a'}
+SPECS = [ParamSpec(n, n) for n in DEFAULTS]
+
+
+def build(p):
+    if p['stiffness'] < 0:
+        raise ParameterValueError(f'stiffness must be >= 0, got {p["stiffness"]}')
+    return dict(p)
+
+
+@pytest.fixture
+def make_node():
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    lease = lease_domain()
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=lease.domain_id)
+    nodes = []
+
+    def make(**overrides):
+        node = Node('params_test', context=ctx, enable_rosout=False,
+                    parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
+        nodes.append(node)
+        return node
+    try:
+        yield make
+    finally:
+        for n in nodes:
+            n.destroy_node()
+        rclpy.shutdown(context=ctx)
+        lease.release()
+
+
+def test_integers_given_for_doubles_are_taken_as_doubles(make_node):
+    from rclpy.parameter import Parameter
+    T = Parameter.Type
+    node = make_node(stiffness=3000, point=[0, 1, 2])       # a params file's `3000`, `[0, 1, 2]`
+    params = ValidatedParameters(node, DEFAULTS, SPECS, build)
+    assert params.settings['stiffness'] == 3000.0 and node.get_parameter('stiffness').type_ == T.DOUBLE
+    assert node.get_parameter('point').type_ == T.DOUBLE_ARRAY
+    assert params.settings['point'] == [0.0, 1.0, 2.0]
+    (r,) = node.set_parameters([Parameter('stiffness', T.INTEGER, 1500)])   # ros2 param set ... 1500
+    assert r.successful, r.reason
+    p = node.get_parameter('stiffness')
+    assert (p.type_, p.value, params.settings['stiffness']) == (T.DOUBLE, 1500.0, 1500.0)
+    (r,) = node.set_parameters([Parameter('stiffness', T.INTEGER, -5)])     # still validated
+    assert not r.successful and 'stiffness must be >= 0' in r.reason
+    (r,) = node.set_parameters([Parameter('stiffness', T.STRING, 'stiff')])
+    assert not r.successful and 'type' in r.reason.lower()
+    (r,) = node.set_parameters([Parameter('seed', T.DOUBLE, 1.5)])          # an int stays an int
+    assert not r.successful
+    assert node.get_parameter('stiffness').value == 1500.0
+
+
+def test_a_wrong_type_at_start_names_the_parameter_and_the_type(make_node):
+    node = make_node(stiffness='stiff')
+    with pytest.raises(ParameterValueError, match=r"stiffness must be of type double .*'stiff'"):
+        ValidatedParameters(node, DEFAULTS, SPECS, build)
