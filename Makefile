@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 # Tests and demos stay on this machine unless the user says otherwise.
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 
-.PHONY: setup demo test bench model clean help
+.PHONY: setup demo test bench model colcon colcon-test clean help
 
 help:
 	@echo "make demo   set up, then run the main job (see README)"
@@ -13,6 +13,8 @@ help:
 	@echo "make bench  set up (with benchmark peers), then run the benchmarks"
 	@echo "make model  set up, then print the model's numbers beside the report's"
 	@echo "make setup  only the setup (.venv, rrp3_msgs, the rrp3 packages)"
+	@echo "make colcon set up, then colcon build into build/ install/ log/ (see README)"
+	@echo "make colcon-test  colcon test of the colcon build (after make colcon)"
 
 setup:
 	@bash tools/setup.sh
@@ -27,9 +29,15 @@ model: setup
 test: setup
 	$(PY) -m pytest
 
+colcon:
+	@bash tools/colcon.sh build
+
+colcon-test:
+	@bash tools/colcon.sh test
+
 bench: 
 	@bash tools/setup.sh --bench
 	$(PY) bench/run_all.py
 
 clean:
-	rm -rf build $(VENV)
+	rm -rf build install log $(VENV)

@@ -55,7 +55,8 @@ fi
 h=$(hash_of src/rrp3_msgs tools/cmake)-$(cat "$STAMPS/deps")
 if ! up_to_date msgs "$h"; then
   step "building rrp3_msgs into the venv"
-  BLD="$ROOT/build/rrp3_msgs"
+  # Not build/rrp3_msgs: that is colcon's (make colcon) build directory.
+  BLD="$STAMPS/build/rrp3_msgs"
   rm -rf "$BLD"
   PYINC=$("$VPY" -c "import sysconfig; print(sysconfig.get_paths()['include'])")
   NPINC=$("$VPY" -c "import numpy; print(numpy.get_include())")
