@@ -11,12 +11,13 @@ WORKDIR /ws
 # The workspace's packages (rrp3_msgs, rrp3_description, rrp3_controllers, rrp3_sim).
 COPY src/ src/
 
-# System dependencies from the package.xml files, then rosbags (not in rosdep).
+# System dependencies from the package.xml files, then the pure-Python PyPI
+# packages that have no rosdep key (rosbags, mcap, mcap-ros2-support).
 RUN apt-get update \
     && rosdep update --rosdistro jazzy \
     && rosdep install --from-paths src --ignore-src --rosdistro jazzy -y \
     && apt-get install -y --no-install-recommends python3-pip \
-    && pip3 install --no-cache-dir --break-system-packages rosbags==0.11.9 \
+    && pip3 install --no-cache-dir --break-system-packages rosbags==0.11.9 mcap==1.6.0 mcap-ros2-support==0.6.0 \
     && rm -rf /var/lib/apt/lists/*
 
 RUN source /opt/ros/jazzy/setup.bash && colcon build --event-handlers console_direct+

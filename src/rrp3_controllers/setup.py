@@ -20,7 +20,8 @@ setup(
     maintainer_email='rrp3@example.com',
     description='Control laws for the RRP3 arm and the controller node.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    # colcon test runs pytest when it is a test extra (setuptools ignores tests_require).
+    extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             'controller = rrp3_controllers.node:main',

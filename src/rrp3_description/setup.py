@@ -21,7 +21,8 @@ setup(
     maintainer_email='rrp3@example.com',
     description='The RRP3 arm model: parameters, URDF, kinematics and dynamics.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    # colcon test runs pytest when it is a test extra (setuptools ignores tests_require).
+    extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             'model_report = rrp3_description.model_report:main',

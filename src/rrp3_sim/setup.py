@@ -22,7 +22,8 @@ setup(
     maintainer_email='rrp3@example.com',
     description='RRP3 plant, simulator node, recorder, experiment runner and analysis.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    # colcon test runs pytest when it is a test extra (setuptools ignores tests_require).
+    extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             'simulator = rrp3_sim.nodes.simulator:main',

@@ -1,50 +1,78 @@
 """Simulator + controller + recorder:
     ros2 launch rrp3_sim experiment.launch.py controller:=joint_pd_gravity \
-        [params_file:=F] [use_sim_time:=true] [bag:=DIR] [record:=true] [rviz:=false]
+        [params_file:=F] [mode:=lockstep] [q_desired:=[...]] [x_desired:=[...]] \
+        [use_sim_time:=true] [bag:=DIR] [record:=true] [rviz:=false]
 
 Arguments:
   controller    the control law (controller --help lists them)
-  params_file   a params file with sections for the simulator, controller and
-                recorder nodes (or /** for all); default: the packaged defaults
+  params_file   a params file with sections simulator, controller and recorder
+                (or /** for all); default: config/experiment_launch.yaml
+  mode          the simulator's mode, realtime or lockstep; empty = the params file's
+  q_desired     joint-space target of a joint law, e.g. [0.8,-0.05,0.6]; empty = the params file's
+  x_desired     end-effector target of a task law, e.g. [0.3,-0.35,0.25]; empty = the params file's
   use_sim_time  the controller and recorder follow /clock (default true)
-  bag           the recorder's output directory (default rrp3_<date>_<time>)
+  bag           the recorder's output directory; empty = the params file's (default
+                rrp3_<date>_<time>)
   record        start the recorder (default true)
-  rviz          also start robot_state_publisher and RViz with the URDF
+  rviz          also start robot_state_publisher and RViz with the URDF (default false)
 
+The launch ends when the simulator exits (at its end_time, or on an error).
 For the report's scenarios with analysis, use `ros2 run rrp3_sim experiment`.
 """
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, IncludeLaunchDescription
-from launch.conditions import IfCondition
+from launch.actions import DeclareLaunchArgument, IncludeLaunchDescription, OpaqueFunction
 from launch.launch_description_sources import PythonLaunchDescriptionSource
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
+from rrp3_sim.launch_args import flag, given_parameters
+
+ARGUMENTS = (
+    ('controller', 'joint_pd_gravity', 'The control law (controller --help lists them).'),
+    ('params_file', None, 'Parameters of the nodes: sections simulator, controller, recorder '
+     '(or /** for all).'),
+    ('mode', '', 'The simulator\'s mode, realtime or lockstep; empty = the params file\'s.'),
+    ('q_desired', '', 'Joint-space target of a joint law, e.g. [0.8,-0.05,0.6]; '
+     'empty = the params file\'s.'),
+    ('x_desired', '', 'End-effector target [m, base_link] of a task law, e.g. [0.3,-0.35,0.25]; '
+     'empty = the params file\'s.'),
+    ('use_sim_time', 'true', 'The controller and the recorder follow /clock.'),
+    ('bag', '', 'The recorder\'s output directory; empty = the params file\'s '
+     '(default rrp3_<date>_<time>).'),
+    ('record', 'true', 'Start the recorder.'),
+    ('rviz', 'false', 'Also start robot_state_publisher and RViz with the URDF (both must be '
+     'installed; checked before anything starts).'),
+)
+
+
+def _nodes(context):
+    args = {n: LaunchConfiguration(n).perform(context) for n, _, _ in ARGUMENTS}
+    params_file = args['params_file']
+    use_sim_time = flag('use_sim_time', args['use_sim_time'])
+    nodes = [Node(package='rrp3_controllers', executable='controller', name='controller',
+                  output='screen', parameters=[
+                      params_file, {'controller': args['controller'], 'use_sim_time': use_sim_time},
+                      given_parameters(args, ['q_desired', 'x_desired'])])]
+    if flag('record', args['record']):
+        nodes.append(Node(package='rrp3_sim', executable='recorder', name='recorder',
+                          output='screen', parameters=[
+                              params_file, {'use_sim_time': use_sim_time},
+                              given_parameters(args, ['bag'])]))
+    return nodes
+
 
 def generate_launch_description():
-    controller = LaunchConfiguration('controller')
-    params_file = LaunchConfiguration('params_file')
-    use_sim_time = LaunchConfiguration('use_sim_time')
     share = FindPackageShare('rrp3_sim')
+    defaults = {'params_file': PathJoinSubstitution([share, 'config', 'experiment_launch.yaml'])}
     return LaunchDescription([
-        DeclareLaunchArgument('controller', default_value='joint_pd_gravity',
-                              description='The control law.'),
-        DeclareLaunchArgument('params_file', default_value=PathJoinSubstitution(
-            [share, 'config', 'experiment_launch.yaml']),
-            description='Parameters of the nodes (sections simulator, controller, recorder).'),
-        DeclareLaunchArgument('use_sim_time', default_value='true'),
-        DeclareLaunchArgument('bag', default_value=''),
-        DeclareLaunchArgument('record', default_value='true'),
-        DeclareLaunchArgument('rviz', default_value='false'),
+        *[DeclareLaunchArgument(n, default_value=defaults.get(n, d), description=desc)
+          for n, d, desc in ARGUMENTS],
+        # The simulator first (it checks rviz:=true before anything starts);
+        # its exit ends the launch.
         IncludeLaunchDescription(
             PythonLaunchDescriptionSource(PathJoinSubstitution([share, 'launch', 'sim.launch.py'])),
-            launch_arguments={'params_file': params_file,
-                              'rviz': LaunchConfiguration('rviz')}.items()),
-        Node(package='rrp3_controllers', executable='controller', name='controller',
-             parameters=[params_file, {'controller': controller, 'use_sim_time': use_sim_time}],
-             output='screen'),
-        Node(package='rrp3_sim', executable='recorder', name='recorder',
-             parameters=[{'bag': LaunchConfiguration('bag'), 'use_sim_time': use_sim_time}],
-             condition=IfCondition(LaunchConfiguration('record')), output='screen'),
+            launch_arguments={n: LaunchConfiguration(n)
+                              for n in ('params_file', 'mode', 'rviz')}.items()),
+        OpaqueFunction(function=_nodes),
     ])

@@ -1,39 +1,61 @@
-"""The simulator alone: ros2 launch rrp3_sim sim.launch.py [params_file:=F] [rviz:=true]
+"""The simulator alone:
+    ros2 launch rrp3_sim sim.launch.py [params_file:=F] [mode:=lockstep] [rviz:=true]
 
 Arguments:
   params_file  a simulator params file (default: the packaged defaults)
-  rviz         also start robot_state_publisher with the URDF (default false)
+  mode         realtime or lockstep; empty (default) = the params file's
+  rviz         also start robot_state_publisher with the URDF, and RViz
+               (default false); checked before anything starts
+
+The launch ends when the simulator exits (at its end_time, or on an error).
 """
 import os
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
-from launch.conditions import IfCondition
+from launch.actions import (DeclareLaunchArgument, EmitEvent, OpaqueFunction,
+                            RegisterEventHandler)
+from launch.event_handlers import OnProcessExit
+from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 from launch_ros.substitutions import FindPackageShare
 
+from rrp3_sim.launch_args import check_rviz, flag, given_parameters
+
+
+def _nodes(context):
+    args = {n: LaunchConfiguration(n).perform(context) for n in ('mode', 'rviz')}
+    rviz = flag('rviz', args['rviz'])
+    check_rviz(rviz)
+    sim = Node(package='rrp3_sim', executable='simulator', name='simulator', output='screen',
+               parameters=[LaunchConfiguration('params_file'), given_parameters(args, ['mode'])])
+    actions = [sim, RegisterEventHandler(OnProcessExit(target_action=sim, on_exit=[
+        EmitEvent(event=Shutdown(reason='the simulator exited'))]))]
+    if rviz:
+        urdf = os.path.join(get_package_share_directory('rrp3_description'), 'urdf', 'rrp3.urdf')
+        with open(urdf, encoding='utf-8') as f:
+            robot_description = ParameterValue(f.read(), value_type=str)
+        actions += [
+            Node(package='robot_state_publisher', executable='robot_state_publisher',
+                 parameters=[{'robot_description': robot_description, 'use_sim_time': True}],
+                 output='screen'),
+            Node(package='rviz2', executable='rviz2', output='screen',
+                 parameters=[{'use_sim_time': True}]),
+        ]
+    return actions
+
 
 def generate_launch_description():
-    params_file = LaunchConfiguration('params_file')
-    rviz = LaunchConfiguration('rviz')
-    urdf = os.path.join(get_package_share_directory('rrp3_description'), 'urdf', 'rrp3.urdf')
-    with open(urdf, encoding='utf-8') as f:
-        robot_description = ParameterValue(f.read(), value_type=str)
     return LaunchDescription([
         DeclareLaunchArgument('params_file', default_value=PathJoinSubstitution(
             [FindPackageShare('rrp3_sim'), 'config', 'simulator.yaml']),
-            description='Simulator parameters (ROS 2 params file).'),
+            description='Simulator parameters (a ROS 2 params file).'),
+        DeclareLaunchArgument('mode', default_value='',
+                              description='realtime or lockstep; empty = the params file\'s.'),
         DeclareLaunchArgument('rviz', default_value='false',
-                              description='Start robot_state_publisher (and RViz) with the URDF.'),
-        Node(package='rrp3_sim', executable='simulator', name='simulator',
-             parameters=[params_file], output='screen'),
-        Node(package='robot_state_publisher', executable='robot_state_publisher',
-             parameters=[{'robot_description': robot_description, 'use_sim_time': True}],
-             condition=IfCondition(rviz), output='screen'),
-        Node(package='rviz2', executable='rviz2', condition=IfCondition(rviz), output='screen',
-             parameters=[{'use_sim_time': True}]),
+                              description='Also start robot_state_publisher with the URDF, and '
+                              'RViz (both must be installed; checked before anything starts).'),
+        OpaqueFunction(function=_nodes),
     ])
-

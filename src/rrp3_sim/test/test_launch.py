@@ -36,13 +36,72 @@ def test_launch_files_start_executables_that_exist():
     assert ('robot_state_publisher', 'robot_state_publisher') in seen
 
 
-def test_launch_arguments_are_the_documented_ones():
-    text = (PKG / 'launch' / 'experiment.launch.py').read_text()
-    args = set(re.findall(r"DeclareLaunchArgument\('(\w+)'", text))
-    assert {'controller', 'params_file', 'use_sim_time', 'rviz'} <= args
+def declared_arguments(path: Path) -> dict:
+    """name -> description of every launch argument a file declares: the
+    DeclareLaunchArgument calls with literal names, and an ARGUMENTS table
+    of (name, default, description)."""
+    out = {}
+    tree = ast.parse(path.read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call) and getattr(node.func, 'id', '') == 'DeclareLaunchArgument' \
+                and node.args and isinstance(node.args[0], ast.Constant):
+            kw = {k.arg: k.value for k in node.keywords}
+            out[node.args[0].value] = ast.literal_eval(kw['description']) if 'description' in kw else ''
+        if isinstance(node, ast.Assign) and getattr(node.targets[0], 'id', '') == 'ARGUMENTS':
+            out.update({n: desc for n, _, desc in ast.literal_eval(node.value)})
+    return out
+
+
+def test_every_launch_argument_is_described_and_documented():
     readme = (SRC.parent / 'README.md').read_text()
-    for a in args:
-        assert f'{a}:=' in readme, a
+    experiment = declared_arguments(PKG / 'launch' / 'experiment.launch.py')
+    assert {'controller', 'params_file', 'use_sim_time', 'rviz', 'bag', 'record',
+            'mode', 'q_desired', 'x_desired'} == set(experiment)
+    sim = declared_arguments(PKG / 'launch' / 'sim.launch.py')
+    assert {'params_file', 'mode', 'rviz'} == set(sim)
+    for path, args in (('experiment.launch.py', experiment), ('sim.launch.py', sim)):
+        doc = ast.get_docstring(ast.parse((PKG / 'launch' / path).read_text()))
+        for name, desc in args.items():
+            assert len(desc) > 10, (path, name, 'has no description')
+            assert f'  {name} ' in doc, (path, name, 'not in the file\'s docstring')
+            assert f'{name}:=' in readme, (path, name, 'not in the README')
+
+
+def test_launch_arguments_become_parameters_only_when_given():
+    from rrp3_sim.launch_args import LaunchArgumentError, flag, given_parameters
+    args = {'q_desired': '[0.8, -0.05, 0.6]', 'x_desired': '', 'mode': 'lockstep', 'bag': ' '}
+    assert given_parameters(args, ['q_desired', 'x_desired', 'mode', 'bag']) == {
+        'q_desired': [0.8, -0.05, 0.6], 'mode': 'lockstep'}
+    with pytest.raises(LaunchArgumentError, match=r'q_desired:=\[0.8,: not a valid value'):
+        given_parameters({'q_desired': '[0.8,'}, ['q_desired'])
+    assert flag('rviz', 'True') and not flag('rviz', '0')
+    with pytest.raises(LaunchArgumentError, match='rviz:=maybe: expected true or false'):
+        flag('rviz', 'maybe')
+
+
+def test_rviz_without_its_packages_is_refused_before_anything_starts(monkeypatch, tmp_path):
+    from rrp3_sim.launch_args import LaunchArgumentError, check_rviz, missing_packages
+    # A prefix holding robot_state_publisher only (as the ament index sees a colcon install).
+    index = tmp_path / 'share/ament_index/resource_index/packages'
+    index.mkdir(parents=True)
+    (index / 'robot_state_publisher').write_text('')
+    monkeypatch.setenv('AMENT_PREFIX_PATH', str(tmp_path))
+    assert missing_packages(['robot_state_publisher', 'rviz2']) == ['rviz2']
+    check_rviz(False)
+    with pytest.raises(LaunchArgumentError, match=r'rviz:=true needs robot_state_publisher, rviz2; '
+                       r'not installed: rviz2 \(apt install ros-jazzy-rviz2, or launch with rviz:=false\)'):
+        check_rviz(True)
+
+
+def test_the_launch_ends_when_the_simulator_exits():
+    text = (PKG / 'launch' / 'sim.launch.py').read_text()
+    tree = ast.parse(text)
+    handlers = [n for n in ast.walk(tree) if isinstance(n, ast.Call)
+                and getattr(n.func, 'id', '') == 'OnProcessExit']
+    (h,) = handlers
+    kw = {k.arg: k.value for k in h.keywords}
+    assert kw['target_action'].id == 'sim'
+    assert 'Shutdown' in ast.unparse(kw['on_exit'])
 
 
 def test_launch_files_load_with_launch_ros():

@@ -4,7 +4,7 @@ Simulator and controller run as real processes in lockstep; each test compares
 the steady state with the textbook's prediction, computed here from the robot
 model and the parameters the test passes (Siciliano et al. ch. 8.6 and 9).
 The wide stiffness sweeps (500..5000 N/m) are in-process, in
-src/rrp3_controllers/test; these are a few cases through the real interfaces.
+src/rrp3_sim/test/laws; these are a few cases through the real interfaces.
 
 Conventions: /ft_sensor/wrench and f_desired are the force the environment
 exerts ON the end-effector, base frame. The wall of a test is the simulator's

@@ -1,0 +1,62 @@
+"""What the launch files compute from their arguments, without `launch`.
+
+The launch files (launch/*.launch.py) call these, so that the logic is tested
+where `launch` and `launch_ros` are not installable (PyPI has neither).
+"""
+from __future__ import annotations
+
+from typing import Iterable
+
+import yaml
+
+#: The packages rviz:=true needs (optional: not needed for anything else).
+RVIZ_PACKAGES = ('robot_state_publisher', 'rviz2')
+
+
+class LaunchArgumentError(ValueError):
+    """A launch argument is invalid or needs a package that is missing; the message says which."""
+
+
+def flag(name: str, text: str) -> bool:
+    """A boolean launch argument ('true'/'false', as launch's IfCondition takes them)."""
+    t = text.strip().lower()
+    if t not in ('true', 'false', '1', '0'):
+        raise LaunchArgumentError(f'{name}:={text}: expected true or false')
+    return t in ('true', '1')
+
+
+def given_parameters(args: dict, names: Iterable[str]) -> dict:
+    """The launch arguments among names that were given (non-empty), as node
+    parameters parsed the way ``-p name:=value`` is (YAML): ``q_desired:=[0.8,0,0.6]``
+    becomes a list. Empty ones are left out, so the params file's values stay."""
+    out = {}
+    for n in names:
+        text = str(args.get(n, '')).strip()
+        if text:
+            try:
+                out[n] = yaml.safe_load(text)
+            except yaml.YAMLError as e:
+                raise LaunchArgumentError(f'{n}:={text}: not a valid value ({e})') from None
+    return out
+
+
+def missing_packages(packages: Iterable[str]) -> list[str]:
+    """The packages not found in the ament index (as `ros2 run` would not find them)."""
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+    missing = []
+    for p in packages:
+        try:
+            get_package_prefix(p)
+        except (PackageNotFoundError, OSError, ValueError):
+            missing.append(p)
+    return missing
+
+
+def check_rviz(rviz: bool) -> None:
+    """LaunchArgumentError naming what rviz:=true lacks, before anything starts."""
+    missing = missing_packages(RVIZ_PACKAGES) if rviz else []
+    if missing:
+        raise LaunchArgumentError(
+            f'rviz:=true needs {", ".join(RVIZ_PACKAGES)}; not installed: {", ".join(missing)} '
+            f'(apt install {" ".join("ros-jazzy-" + m.replace("_", "-") for m in missing)}, '
+            'or launch with rviz:=false)')

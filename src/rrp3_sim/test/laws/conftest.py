@@ -1,0 +1,91 @@
+"""Fixtures of the closed-loop law tests: the robot, the laws' default
+parameters and an in-process closed loop (rrp3_sim.plant.Plant + a law, no DDS).
+
+The project runs pytest with --import-mode=importlib, so the helpers are
+handed to the tests as fixtures (test modules cannot import conftest).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from rrp3_controllers.laws import LAWS, Measurement
+from rrp3_controllers.node import node_defaults
+from rrp3_controllers.trajectory import Constant
+from rrp3_description import load_robot
+from rrp3_sim.plant import Plant
+from rrp3_sim.wall import Wall
+
+#: The simulator's default initial state and wall (simulator.yaml).
+Q0 = np.array([0.0, -0.15, 0.0])
+WALL_POINT = np.array([0.0, -0.45, 0.15])
+WALL_NORMAL = np.array([0.0, 1.0, 0.0])
+
+
+@pytest.fixture(scope='session')
+def robot():
+    return load_robot()
+
+
+@pytest.fixture(scope='session')
+def defaults():
+    """defaults(law) -> the node's default parameters of that law (the installed YAMLs)."""
+    return lambda name: {p: node_defaults(name)[p] for p in LAWS[name].parameters}
+
+
+@dataclass
+class Run:
+    """The record of a closed-loop run, one row per step (t, q, x_e, error, f, u)."""
+
+    t: np.ndarray
+    q: np.ndarray
+    x: np.ndarray
+    error: np.ndarray
+    force: np.ndarray       #: N, the wall's force on the end-effector (sensor convention)
+    effort: np.ndarray
+    law: object
+
+    def after(self, t0: float) -> 'Run':
+        k = self.t >= t0
+        return Run(self.t[k], self.q[k], self.x[k], self.error[k], self.force[k],
+                   self.effort[k], self.law)
+
+
+def wall_of(stiffness: float, damping: float = 20.0, point=WALL_POINT, normal=WALL_NORMAL):
+    return Wall(tuple(point), tuple(normal), float(stiffness), float(damping))
+
+
+@pytest.fixture(scope='session')
+def simulate(robot):
+    """simulate(law, T, wall=None, q0=Q0, target=None, on_step=None) -> Run.
+
+    Steps the plant at 1 kHz (RK4) with the law in the loop, as the lockstep
+    simulator does: the law sees the state and the contact force of step k,
+    its effort is held over step k -> k + 1.
+    """
+    def run(law, T: float, wall=None, q0=Q0, target=None, on_step=None) -> Run:
+        if target is not None:
+            law.set_reference(Constant(np.asarray(target, dtype=float)))
+        plant = Plant(robot, wall=wall, q0=q0)
+        n = int(round(T / plant.h))
+        rows = []
+        for k in range(n + 1):
+            f = plant.contact_force.copy()
+            if on_step is not None:
+                on_step(plant.t, law)
+            out = law.compute(Measurement(plant.t, plant.q.copy(), plant.qd.copy(),
+                                          f if law.needs_force else None))
+            rows.append((plant.t, plant.q.copy(), out.measurement, out.error, f, out.effort))
+            if k < n:
+                plant.step(out.effort)
+        cols = [np.array([r[i] for r in rows]) for i in range(6)]
+        return Run(*cols, law)
+    return run
+
+
+@pytest.fixture(scope='session')
+def wall():
+    return SimpleNamespace(of=wall_of, point=WALL_POINT, normal=WALL_NORMAL, q0=Q0)
