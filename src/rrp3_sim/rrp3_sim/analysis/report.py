@@ -9,7 +9,7 @@ import numpy as np
 
 from rrp3_description import load_robot
 
-from ..bag import BagError, find_bag, read_bag
+from ..bag import SUITE_TOPICS, BagError, find_bag, read_bag
 from . import figures, metrics
 from .series import controller_state, joint_states, wrench
 
@@ -25,8 +25,11 @@ def _round(x, nd=6):
 
 
 def analyze_bag(bag_path: Path, fig_dir: Path, scenario=None) -> dict:
-    """Metrics of a bag (and its figures in fig_dir). BagError if it can't be read."""
-    bag = read_bag(bag_path)
+    """Metrics of a bag (and its figures in fig_dir). BagError if it can't be read.
+
+    Only the suite's topics are read: a bag from `ros2 bag record -a` may hold
+    others (/rosout, /parameter_events, ...)."""
+    bag = read_bag(bag_path, SUITE_TOPICS)
     robot = load_robot()
     js = joint_states(bag)
     cs = controller_state(bag)

@@ -1,4 +1,9 @@
-"""The recorded messages as numpy time series."""
+"""The recorded messages as numpy time series, by their header stamps.
+
+The series do not depend on the bag's log times or on the order topics were
+interleaved in: a bag from `ros2 bag record` (log times = wall-clock receive
+times, re-sent messages kept) gives the same series as the recorder's.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -27,8 +32,18 @@ def _t(msg) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
+def _by_stamp(bag: BagData, topic: str) -> list:
+    """A topic's messages in stamp order, one per stamp (the simulator re-sends
+    its first state until a controller answers; the recorder keeps one copy,
+    `ros2 bag record` all of them)."""
+    seen: dict = {}
+    for _, m in bag.topics.get(topic, []):
+        seen.setdefault(_t(m), m)
+    return [seen[t] for t in sorted(seen)]
+
+
 def joint_states(bag: BagData) -> Series:
-    msgs = [m for _, m in bag.topics.get('/joint_states', [])]
+    msgs = _by_stamp(bag, '/joint_states')
     if not msgs:
         raise BagError(f'{bag.path}: no /joint_states messages')
     return Series(np.array([_t(m) for m in msgs]), {
@@ -38,7 +53,7 @@ def joint_states(bag: BagData) -> Series:
 
 
 def controller_state(bag: BagData) -> Optional[Series]:
-    msgs = [m for _, m in bag.topics.get('/controller/state', [])]
+    msgs = _by_stamp(bag, '/controller/state')
     if not msgs:
         return None
     vec = lambda v: (v.x, v.y, v.z)  # noqa: E731
@@ -55,7 +70,7 @@ def controller_state(bag: BagData) -> Optional[Series]:
 
 
 def wrench(bag: BagData) -> Optional[Series]:
-    msgs = [m for _, m in bag.topics.get('/ft_sensor/wrench', [])]
+    msgs = _by_stamp(bag, '/ft_sensor/wrench')
     if not msgs:
         return None
     return Series(np.array([_t(m) for m in msgs]), {

@@ -7,6 +7,7 @@ import subprocess
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from bagcheck import check_mcap, check_metadata_yaml
@@ -85,7 +86,8 @@ def test_scenario_end_to_end_bag_read_by_rosbags_and_mcap(ros, tmp_path):
     assert stats['late'] == {t: 0 for t in stats['written']}
     for t in meta['topics_with_message_count']:
         (qos,) = t['topic_metadata']['offered_qos_profiles']    # one publisher each
-        assert qos['reliability'] in ('reliable', 'best_effort') and qos['depth'] > 0
+        # (DDS discovery does not carry history and depth: rosbag2 records them so too)
+        assert qos['reliability'] in ('reliable', 'best_effort')
         if t['topic_metadata']['name'] == '/joint_states':      # what lockstep relies on
             assert qos['reliability'] == 'reliable'
         ch, = [c for c in summary.channels.values() if c.topic == t['topic_metadata']['name']]
@@ -102,6 +104,57 @@ def test_scenario_end_to_end_bag_read_by_rosbags_and_mcap(ros, tmp_path):
     for name in ('simulator', 'controller', 'recorder'):
         assert (out / 'params' / f'{name}.yaml').exists()
     assert children_of(out) == []
+    # The same run as `ros2 bag record -a` would have stored it: the analysis agrees.
+    from rrp3_sim.analysis.report import analyze_bag
+    mine = analyze_bag(out / 'bag', tmp_path / 'fig_mine')
+    theirs = analyze_bag(as_ros2_bag_record(out / 'bag', tmp_path / 'recorded'), tmp_path / 'fig_theirs')
+    same = lambda m: {k: v for k, v in m.items() if k not in ('bag', 'messages')}  # noqa: E731
+    assert same(theirs) == same(mine) and 'error' in mine and 'energy_J' in mine
+    from rrp3_sim.analysis.series import joint_states
+    t = joint_states(read_bag(tmp_path / 'recorded', ['/joint_states'])).t
+    assert list(np.round(t * 1e3).astype(int)) == list(range(1501))     # one state per stamp
+    # what the bags hold differs: the re-sent states (the metrics take one per stamp)
+    assert theirs['messages'] == {**mine['messages'],
+                                  '/joint_states': mine['messages']['/joint_states'] + 3}
+
+
+def as_ros2_bag_record(src: Path, dst: Path) -> Path:
+    """src's messages as `ros2 bag record -a` stores them: log times = wall-clock
+    receive times (each message with its own latency, in order within a topic,
+    so topics interleave by arrival, not by stamp), the simulator's re-sent
+    first states kept, and other topics of the graph beside the suite's
+    (/rosout, and one of a type this suite does not know)."""
+    import random
+    from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+    from rrp3_sim.bag import typestore
+    ts = typestore()
+    rng = random.Random(7)
+    t_wall0 = 1_781_000_000_000_000_000
+    arrivals = []
+    last: dict = {}
+    with Reader(src) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        for conn, t, raw in reader.messages():
+            latency = rng.randrange(50_000, 3_000_000)          # 0.05..3 ms
+            last[conn.topic] = arrival = max(last.get(conn.topic, 0) + 1, t_wall0 + 2 * t + latency)
+            arrivals.append((arrival, conn.topic, bytes(raw)))
+            if conn.topic == '/joint_states' and t == 0:        # re-sent until answered
+                arrivals += [(t_wall0 + k * 100_000, conn.topic, bytes(raw)) for k in range(1, 4)]
+    Log = ts.types['rcl_interfaces/msg/Log']
+    Time = ts.types['builtin_interfaces/msg/Time']
+    log = ts.serialize_cdr(Log(Time(0, 0), 20, 'simulator', 'stepping', 'f.py', 'fn', 1),
+                           'rcl_interfaces/msg/Log')
+    types['/rosout'] = 'rcl_interfaces/msg/Log'
+    arrivals += [(t_wall0 + k * 1_000_000, '/rosout', log) for k in range(5)]
+    arrivals += [(t_wall0 + k * 1_000_000, '/vendor/status', b'\x00\x01\x00\x00\x03\x00\x00\x00ok\x00')
+                 for k in range(5)]
+    with Writer(dst, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        conns = {topic: w.add_connection(topic, typename, typestore=ts) for topic, typename in types.items()}
+        conns['/vendor/status'] = w.add_connection('/vendor/status', 'vendor_msgs/msg/Status',
+                                                   msgdef='string text\n', rihs01='RIHS01_' + '0' * 64)
+        for t, topic, raw in sorted(arrivals):
+            w.write(conns[topic], t, raw)
+    return dst
 
 
 def raw_messages(bag: Path) -> dict:
