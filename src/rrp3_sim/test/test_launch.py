@@ -108,7 +108,9 @@ def test_launch_files_load_with_launch_ros():
     pytest.importorskip(
         'launch_ros', reason='launch_ros is not installable from PyPI on this machine; '
         'the launch files load only in a real ROS 2 Jazzy (e.g. the Docker image)')
-    from launch import LaunchDescription
+    from launch import LaunchContext, LaunchDescription
+    from launch.actions import DeclareLaunchArgument, OpaqueFunction
+    from launch.utilities import perform_substitutions
     from launch_ros.actions import Node
     for path in LAUNCH:
         spec = importlib.util.spec_from_file_location(path.stem.replace('.', '_'), path)
@@ -116,4 +118,11 @@ def test_launch_files_load_with_launch_ros():
         spec.loader.exec_module(mod)
         ld = mod.generate_launch_description()
         assert isinstance(ld, LaunchDescription)
-        assert any(isinstance(e, Node) for e in ld.entities)
+        # The nodes, as launch makes them from the arguments' defaults.
+        ctx = LaunchContext()
+        for e in ld.entities:
+            if isinstance(e, DeclareLaunchArgument):
+                ctx.launch_configurations[e.name] = perform_substitutions(ctx, e.default_value)
+        nodes = [a for e in ld.entities if isinstance(e, OpaqueFunction)
+                 for a in (e.execute(ctx) or []) if isinstance(a, Node)]
+        assert nodes, path.name
