@@ -169,7 +169,8 @@ def _check_alive(procs) -> None:
                                   + p.output()[-2000:])
 
 
-def main(argv=None) -> int:
+def parser() -> argparse.ArgumentParser:
+    """The command line of `experiment`."""
     ap = argparse.ArgumentParser(prog='experiment', description=__doc__.split('\n\n')[0],
                                  epilog='Shipped scenarios: ros2 pkg prefix rrp3_sim, then '
                                  'share/rrp3_sim/config/scenarios/ (or `experiment --list`).')
@@ -181,6 +182,11 @@ def main(argv=None) -> int:
     ap.add_argument('--overwrite', action='store_true', help='replace an existing output directory')
     ap.add_argument('--no-analysis', action='store_true', help='record only')
     ap.add_argument('--list', action='store_true', help='list the shipped scenarios and exit')
+    return ap
+
+
+def main(argv=None) -> int:
+    ap = parser()
     args = ap.parse_args(argv)
     if args.list:
         rows = [(scenario_name(p), p.stem, str(p)) for p in shipped_scenarios()]

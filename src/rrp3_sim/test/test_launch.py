@@ -5,6 +5,7 @@ import re
 from pathlib import Path
 
 import pytest
+from launchcheck import declared_arguments
 
 PKG = Path(__file__).resolve().parents[1]
 SRC = PKG.parent
@@ -34,22 +35,6 @@ def test_launch_files_start_executables_that_exist():
     assert ('rrp3_sim', 'simulator') in seen and ('rrp3_controllers', 'controller') in seen
     assert ('rrp3_sim', 'recorder') in seen
     assert ('robot_state_publisher', 'robot_state_publisher') in seen
-
-
-def declared_arguments(path: Path) -> dict:
-    """name -> description of every launch argument a file declares: the
-    DeclareLaunchArgument calls with literal names, and an ARGUMENTS table
-    of (name, default, description)."""
-    out = {}
-    tree = ast.parse(path.read_text())
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Call) and getattr(node.func, 'id', '') == 'DeclareLaunchArgument' \
-                and node.args and isinstance(node.args[0], ast.Constant):
-            kw = {k.arg: k.value for k in node.keywords}
-            out[node.args[0].value] = ast.literal_eval(kw['description']) if 'description' in kw else ''
-        if isinstance(node, ast.Assign) and getattr(node.targets[0], 'id', '') == 'ARGUMENTS':
-            out.update({n: desc for n, _, desc in ast.literal_eval(node.value)})
-    return out
 
 
 def test_every_launch_argument_is_described_and_documented():
