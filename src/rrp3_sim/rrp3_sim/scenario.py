@@ -33,10 +33,11 @@ from rrp3_description.resources import flatten, load_parameter_defaults
 from .bag import SUITE_TOPICS
 
 TOP_KEYS = {'name', 'description', 'duration', 'simulator', 'controller', 'record', 'recorder'}
-#: Simulator parameters the runner sets itself.
-RUNNER_OWNED = {'end_time', 'min_subscribers'}
-#: Recorder parameters the runner sets itself (topics come from `record:`).
-RECORDER_RUNNER_OWNED = {'bag', 'stats_file', 'topics'}
+#: Simulator parameters the runner sets itself, and from what.
+RUNNER_OWNED = {'end_time': 'from duration', 'min_subscribers': 'the recorder and the controller'}
+#: Recorder parameters the runner sets itself, and from what.
+RECORDER_RUNNER_OWNED = {'bag': 'DIR/bag', 'stats_file': 'DIR/recorder_stats.json',
+                         'topics': 'from record:'}
 
 
 class ScenarioError(ValueError):
@@ -63,22 +64,28 @@ def _fail(path: Path, key: str, why: str):
     raise ScenarioError(f'{path}: {key}: {why}')
 
 
+def _resolve(path: Path, section: str, defaults: dict, given: dict, owned: dict, build):
+    """A scenario's section over the node's defaults, checked by the node's own
+    build function: (the resolved parameters, build's settings)."""
+    flat = flatten(given)
+    for k in flat:
+        if k not in defaults:
+            _fail(path, f'{section}.{k}', 'unknown parameter; expected one of '
+                  + ', '.join(sorted(set(defaults) - set(owned))))
+        if k in owned:
+            _fail(path, f'{section}.{k}', f'set by the experiment runner ({owned[k]}); remove it')
+    resolved = {**defaults, **flat}
+    try:
+        return resolved, build(resolved)
+    except ParameterValueError as e:
+        _fail(path, section, str(e))
+
+
 def _resolve_simulator(path: Path, given: dict) -> dict:
     from .nodes.simulator import build_settings
     defaults = load_parameter_defaults('rrp3_sim', 'simulator.yaml')
     defaults['mode'] = 'lockstep'
-    flat = flatten(given)
-    for k in flat:
-        if k not in defaults:
-            _fail(path, f'simulator.{k}', 'unknown parameter; expected one of '
-                  + ', '.join(sorted(set(defaults) - RUNNER_OWNED)))
-        if k in RUNNER_OWNED:
-            _fail(path, f'simulator.{k}', 'set by the experiment runner (from duration); remove it')
-    resolved = {**defaults, **flat}
-    try:
-        st = build_settings(resolved)
-    except ParameterValueError as e:
-        _fail(path, 'simulator', str(e))
+    resolved, st = _resolve(path, 'simulator', defaults, given, RUNNER_OWNED, build_settings)
     from rrp3_description import load_robot
     from .plant import Plant, PlantError
     try:
@@ -117,20 +124,8 @@ def _resolve_controller(path: Path, given: dict) -> dict:
 
 def _resolve_recorder(path: Path, given: dict) -> dict:
     from .nodes.recorder import build
-    defaults = load_parameter_defaults('rrp3_sim', 'recorder.yaml')
-    flat = flatten(given)
-    for k in flat:
-        if k not in defaults:
-            _fail(path, f'recorder.{k}', 'unknown parameter; expected one of '
-                  + ', '.join(sorted(set(defaults) - RECORDER_RUNNER_OWNED)))
-        if k in RECORDER_RUNNER_OWNED:
-            _fail(path, f'recorder.{k}', 'set by the experiment runner'
-                  + (' (from record:)' if k == 'topics' else '') + '; remove it')
-    resolved = {**defaults, **flat}
-    try:
-        build(resolved)
-    except ParameterValueError as e:
-        _fail(path, 'recorder', str(e))
+    resolved, _ = _resolve(path, 'recorder', load_parameter_defaults('rrp3_sim', 'recorder.yaml'),
+                           given, RECORDER_RUNNER_OWNED, build)
     return {k: v for k, v in resolved.items() if k not in RECORDER_RUNNER_OWNED}
 
 

@@ -12,10 +12,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from rrp3_controllers.laws import LAWS, Measurement
-from rrp3_controllers.node import node_defaults
+from rrp3_controllers.laws import Measurement
+from rrp3_controllers.testing import defaults, robot  # noqa: F401 - fixtures
 from rrp3_controllers.trajectory import Constant
-from rrp3_description import load_robot
 from rrp3_sim.plant import Plant
 from rrp3_sim.wall import Wall
 
@@ -23,17 +22,6 @@ from rrp3_sim.wall import Wall
 Q0 = np.array([0.0, -0.15, 0.0])
 WALL_POINT = np.array([0.0, -0.45, 0.15])
 WALL_NORMAL = np.array([0.0, 1.0, 0.0])
-
-
-@pytest.fixture(scope='session')
-def robot():
-    return load_robot()
-
-
-@pytest.fixture(scope='session')
-def defaults():
-    """defaults(law) -> the node's default parameters of that law (the installed YAMLs)."""
-    return lambda name: {p: node_defaults(name)[p] for p in LAWS[name].parameters}
 
 
 @dataclass
