@@ -2,7 +2,8 @@
 import pytest
 import yaml
 
-from rrp3_sim.scenario import ScenarioError, load_scenario, params_file, shipped_scenarios
+from rrp3_sim.scenario import (ScenarioError, find_scenario, load_scenario, params_file,
+                               scenario_name, shipped_scenarios)
 
 
 def test_every_shipped_scenario_is_valid_and_lockstep():
@@ -35,6 +36,13 @@ BASE = {'duration': 1.0, 'controller': {'controller': 'joint_pd_gravity'}}
     ({'controller': {'controller': 'joint_pd_gravity', 'kd': [1.0, 2.0]}}, 'controller',
      'kd must have 3 values'),
     ({'record': ['joint_states']}, 'record', 'absolute topic names'),
+    ({'recorder': {'storge': 'sqlite3'}}, 'recorder.storge', 'unknown parameter'),
+    ({'recorder': {'bag': '/tmp/b'}}, 'recorder.bag', 'set by the experiment runner'),
+    ({'recorder': {'topics': ['/clock']}}, 'recorder.topics', 'from record:'),
+    ({'recorder': {'storage': 'rosbag'}}, 'recorder', 'storage must be one of'),
+    ({'recorder': {'storage': 'sqlite3', 'compression': 'zstd'}}, 'recorder',
+     'storage sqlite3 takes none'),
+    ({'recorder': {'reorder_window': -1}}, 'recorder', 'reorder_window: expected seconds'),
 ])
 def test_bad_scenarios_name_file_key_and_expectation(tmp_path, change, key, expected):
     doc = {**BASE, **change}
@@ -61,3 +69,23 @@ def test_params_file_nests_dotted_names_and_unifies_number_types():
     p = doc['/**']['ros__parameters']
     assert p == {'wall': {'enabled': True, 'point': [0.0, 0.5, 1.0]}, 'rate': 1000.0}
     assert all(isinstance(x, float) for x in p['wall']['point'])
+
+
+def test_a_recorder_section_sets_recorder_parameters(tmp_path):
+    path = tmp_path / 's.yaml'
+    path.write_text(yaml.safe_dump({**BASE, 'recorder': {'compression': 'zstd'}}))
+    rec = load_scenario(path).recorder
+    assert rec['compression'] == 'zstd' and rec['storage'] == 'mcap'
+    assert not {'bag', 'stats_file', 'topics'} & set(rec)      # the runner's
+
+
+def test_shipped_scenarios_are_found_by_name_and_by_stem(tmp_path):
+    first = shipped_scenarios()[0]
+    assert scenario_name(first) == 'joint_pd_gravity' and first.stem == '01_joint_pd_gravity'
+    assert find_scenario('joint_pd_gravity') == first == find_scenario('01_joint_pd_gravity')
+    own = tmp_path / 'mine.yaml'
+    own.write_text(yaml.safe_dump(BASE))
+    assert find_scenario(str(own)) == own              # a file is taken as it is
+    with pytest.raises(ScenarioError, match=r'joint_pd_gravit: no such file, nor a shipped '
+                       r'scenario.*shipped: joint_pd_gravity, joint_inverse_dynamics'):
+        find_scenario('joint_pd_gravit')
