@@ -152,8 +152,14 @@ class RecorderNode:
         self.log.info(f'recording {", ".join(self.received)} to {self.path} ({s["storage"]})')
 
     def offered_qos(self, topic: str) -> list:
-        """The QoS profiles of the topic's publishers now on the graph, as rosbags' Qos."""
-        return [rosbags_qos(i.qos_profile) for i in self.node.get_publishers_info_by_topic(topic)]
+        """The QoS profiles of the topic's publishers now on the graph, as rosbags' Qos
+        (none if the graph cannot be asked any more: the bag still closes)."""
+        try:
+            infos = self.node.get_publishers_info_by_topic(topic)
+        except Exception as e:  # noqa: BLE001 - e.g. the context already shut down
+            self.log.warning(f'{topic}: publishers\' QoS unknown ({e}); recorded without')
+            return []
+        return [rosbags_qos(i.qos_profile) for i in infos]
 
     def _typename(self, topic: str):
         if topic in SUITE_TOPICS:
