@@ -31,7 +31,7 @@ Q_TARGET = np.array([0.8, -0.05, 0.6])
 
 def whole_run(ros, controller: dict, T: float, sim: dict | None = None):
     """closed_loop, with the probe also on /joint_states and the simulator waiting
-    for it there (min_subscribers 2: the controller and the probe) before its
+    for it there (expected_subscribers: the controller and the probe) before its
     first state, so that every state from t = 0 is seen. Returns (times,
     end-effector positions from /joint_states, probe, controller states)."""
     probe = ros.probe()
