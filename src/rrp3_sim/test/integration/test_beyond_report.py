@@ -6,7 +6,7 @@ what the controller's ~/state (and the simulator's /ft_sensor/wrench) carried
 with the textbook's prediction, computed here from the models and the
 parameters the test passes. The wall is the simulator's default plane
 (point (0, -0.45, 0.15), outward normal +y). The in-process sweeps over wall
-stiffness are in src/rrp3_controllers/test/test_beyond_report_laws.py.
+stiffness are in src/rrp3_sim/test/laws/test_beyond_report_laws.py.
 """
 import numpy as np
 import pytest
@@ -36,7 +36,7 @@ def whole_run(ros, controller: dict, T: float, sim: dict | None = None):
     end-effector positions from /joint_states, probe, controller states)."""
     probe = ros.probe()
     js = probe.listen(itf.JOINT_STATES, JointState, depth=10000)
-    probe, states, _ = closed_loop(ros, controller, T, sim={**(sim or {}), 'min_subscribers': 2})
+    probe, states, _ = closed_loop(ros, controller, T, sim=sim)
     probe.wait_for(lambda: js and stamp_s(js[-1]) >= T, 30, f'joint states up to {T} s')
     with probe.lock:
         seen = list(js)
