@@ -18,7 +18,6 @@ Jazzy typestore, plus rrp3_msgs registered from its installed .msg files.
 from __future__ import annotations
 
 import heapq
-import io
 import sqlite3
 from dataclasses import dataclass, field
 from pathlib import Path
