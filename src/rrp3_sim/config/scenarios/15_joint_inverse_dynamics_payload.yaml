@@ -1,5 +1,5 @@
 name: joint_inverse_dynamics_payload
-description: "Beyond the report, Siciliano 8.5.2: inverse dynamics control on a wrong model (the arm carries a 1 kg payload the controller does not know)"
+description: "Beyond the report, Siciliano 8.5: inverse dynamics control on a wrong model (the arm carries a 1 kg payload the controller does not know)"
 duration: 4.0
 simulator:
   payload_mass: 1.0
