@@ -125,7 +125,7 @@ def predict(scenario, robot) -> Prediction | None:
     mismatch = law in ('joint_inverse_dynamics', 'adaptive') and _mismatch(scenario)
     if law == 'joint_inverse_dynamics' and mismatch:
         e = inverse_dynamics_steady_error(*_models(scenario), c['q_desired'], c['kp'])
-        p.rows.append(('steady error on a wrong model e = K_P^-1 B^^-1 (g - g^) at q_d - e '
+        p.rows.append(('steady error on a wrong model e = K_P^-1 Bhat^-1 (g - ghat) at q_d - e '
                        '[rad, m, rad]', e, _final_error, 0.05))
         return p
     if law in ('joint_pd_gravity', 'joint_inverse_dynamics', 'adaptive'):
