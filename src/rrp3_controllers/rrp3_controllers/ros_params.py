@@ -10,6 +10,7 @@ nothing.
 """
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import textwrap
@@ -162,16 +163,38 @@ def _record_signal(signum, frame) -> None:
     _signals.append(signum)
 
 
+#: Set by rrp3_sim.processes in the environment of the children it starts:
+#: the pid of the process they must not outlive (see stop_with_parent).
+PARENT_ENV = 'RRP3_STOP_WITH_PARENT'
+
+
+def stop_with_parent() -> None:
+    """A node started by rrp3_sim.processes gets SIGTERM when its starter dies
+    (Linux: prctl PR_SET_PDEATHSIG), so that a runner or test killed with
+    SIGKILL leaves no orphan in its domain: the node stops as on Ctrl-C (the
+    recorder closes its bag). A no-op outside such a start or off Linux."""
+    want = os.environ.get(PARENT_ENV)
+    if not want or not sys.platform.startswith('linux'):
+        return
+    import ctypes
+    pr_set_pdeathsig = 1
+    ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, int(signal.SIGTERM), 0, 0, 0)
+    if os.getppid() != int(want):            # the starter died before prctl
+        signal.raise_signal(signal.SIGTERM)
+
+
 def install_stop_signals(args=None) -> None:
     """rclpy.init without rclpy's signal handlers; SIGINT and SIGTERM only ask
     the node's loop to stop (stop_requested()), with the context still up so
-    that the node can drain and flush before it goes."""
+    that the node can drain and flush before it goes. A node started by
+    rrp3_sim.processes also stops when its starter dies (stop_with_parent)."""
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, _record_signal)
+    stop_with_parent()
 
 
 def stop_requested() -> int:

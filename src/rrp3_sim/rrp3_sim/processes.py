@@ -8,7 +8,10 @@ the same executables users run (`simulator`, `controller`, `recorder`).
   localhost, unless the caller's environment already sets them.
 * Cleanup: every child is its own process group; stop() sends SIGINT, then
   SIGTERM, then SIGKILL to the group, each after a grace period, so a child
-  hung inside DDS never outlives its parent's run.
+  hung inside DDS never outlives its parent's run; and a child stops by
+  itself when the process that started it dies, even by SIGKILL
+  (rrp3_controllers.ros_params.stop_with_parent), so that no orphan keeps
+  publishing in a domain that the next run leases.
 """
 from __future__ import annotations
 
@@ -21,6 +24,8 @@ import tempfile
 import time
 from pathlib import Path
 from typing import Iterable, Optional
+
+from rrp3_controllers.ros_params import PARENT_ENV
 
 #: Domain ids the allocator hands out (Fast DDS supports 0-232; 0 is the
 #: default a real robot is likely to use, so we stay clear of it).
@@ -129,6 +134,8 @@ class NodeProcess:
         log_dir.mkdir(parents=True, exist_ok=True)
         self.log_path = log_dir / f'{name}.log'
         self._log = open(self.log_path, 'wb')
+        # The child stops when this process dies, even by SIGKILL (stop_with_parent).
+        env = {**env, PARENT_ENV: str(os.getpid())}
         self.proc = subprocess.Popen(argv, env=env, stdout=self._log, stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL, start_new_session=True)
 

@@ -219,6 +219,37 @@ def test_sigint_mid_run_leaves_a_readable_bag_and_no_orphans(ros, tmp_path):
     assert children_of(out) == []
 
 
+@pytest.mark.timeout(120)
+def test_a_runner_killed_outright_leaves_no_orphans_and_a_readable_bag(ros, tmp_path):
+    """SIGKILL gives the runner no chance to stop its children: they stop by
+    themselves when it dies (stop_with_parent), the recorder closing its bag,
+    so nothing keeps publishing in a domain that the next run leases."""
+    from rrp3_sim.bag import read_bag
+    out = tmp_path / 'run'
+    proc = subprocess.Popen([executable('experiment'), str(short_scenario(tmp_path, 60.0)),
+                             '--out', str(out), '--no-analysis'], env=ros.env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    try:
+        sim_log = out / 'logs' / 'simulator.log'
+        end = time.monotonic() + 60
+        while time.monotonic() < end and proc.poll() is None and not (
+                sim_log.exists() and 'stepping' in sim_log.read_text(errors='replace')):
+            time.sleep(0.1)
+        assert proc.poll() is None
+        assert len([p for p in children_of(out) if p != proc.pid]) == 3   # the three nodes
+        os.kill(proc.pid, signal.SIGKILL)          # the runner only, not its children
+        proc.wait(timeout=10)
+        deadline = time.monotonic() + 60
+        while children_of(out) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert children_of(out) == []
+    finally:
+        for pid in children_of(out):
+            os.kill(pid, signal.SIGKILL)
+    assert len(read_bag(out / 'bag').topics['/joint_states']) > 0
+
+
 def test_bad_scenario_gives_a_clear_error(ros, tmp_path):
     doc = yaml.safe_load(SCENARIO.read_text())
     doc['controller']['kp'] = [1.0, -2.0, 3.0]
