@@ -43,8 +43,8 @@ from . import validation as v
 from .laws import JOINT, LAWS, TASK, ControlLaw, Measurement
 from .ros_params import (ParamSpec, SubscriberGate, ValidatedParameters, final_log,
                          flush_publishers, help_text, hot_publisher_events,
-                         parse_expected_subscribers,
-                         print_help_if_asked, run_node, spin_until_shutdown)
+                         parse_expected_subscribers, print_help_if_asked, run_node,
+                         spin_until_shutdown)
 from .trajectory import Constant, point_to_point
 from .validation import ParameterValueError
 
@@ -53,7 +53,7 @@ COMMON_SPECS = (
     ParamSpec('controller', 'The control law: ' + ', '.join(LAWS) + '.', read_only=True),
     ParamSpec('expected_subscribers', 'Before the first answer, wait until each listed publisher '
               'has matched this many subscribers: entries TOPIC=N, TOPIC one of '
-              f'{itf.EFFORT_COMMANDS}, /{itf.CONTROLLER_NODE}/state (e.g. '
+              f'{itf.EFFORT_COMMANDS}, {itf.CONTROLLER_STATE_TOPIC} (e.g. '
               f'{itf.EFFORT_COMMANDS}=2 for a simulator and a recorder).', read_only=True),
     ParamSpec('trajectory_duration', 'Seconds of a quintic move from the first measured state '
               '(or the state at a change of target) to the target, in the law\'s space; '
@@ -154,8 +154,10 @@ class ControllerNode:
                                                   event_callbacks=hot_publisher_events())
         self.pub_state = self.node.create_publisher(ControllerState, itf.CONTROLLER_STATE, out_qos,
                                                     event_callbacks=hot_publisher_events())
-        self.gate = SubscriberGate({self.pub_cmd.topic_name: self.pub_cmd,
-                                    self.pub_state.topic_name: self.pub_state},
+        # Keyed by the names expected_subscribers takes (~/state as
+        # /controller/state, whatever the node is renamed to).
+        self.gate = SubscriberGate({itf.EFFORT_COMMANDS: self.pub_cmd,
+                                    itf.CONTROLLER_STATE_TOPIC: self.pub_state},
                                    self.params.settings['expected_subscribers'], self.log)
         # The wrench subscription is created first: when a wrench and the
         # JointState of the same step are both waiting, the wrench is taken first.
@@ -198,7 +200,7 @@ class ControllerNode:
             'law': law,
             'expected_subscribers': parse_expected_subscribers(
                 'expected_subscribers', p['expected_subscribers'],
-                (itf.EFFORT_COMMANDS, f'/{itf.CONTROLLER_NODE}/state')),
+                (itf.EFFORT_COMMANDS, itf.CONTROLLER_STATE_TOPIC)),
             'target': target,
             'warning': law.check_target(target),
             'trajectory_duration': v.scalar('trajectory_duration', p['trajectory_duration'],

@@ -37,6 +37,8 @@ FORCE_REFERENCE = '~/wrench_reference'
 SIMULATOR_NODE = 'simulator'
 CONTROLLER_NODE = 'controller'
 RECORDER_NODE = 'recorder'
+#: ~/state of the controller node under its default name.
+CONTROLLER_STATE_TOPIC = f'/{CONTROLLER_NODE}/state'
 
 BASE_FRAME = 'base_link'
 EE_FRAME = 'ee_link'

@@ -70,7 +70,7 @@ def expected_subscribers(scenario: Scenario) -> tuple[list[str], list[str]]:
     force = int(LAWS[scenario.law].needs_force)
     sim = [n(itf.JOINT_STATES, 1), n(itf.WRENCH, force), n(itf.EE_POSE, 0),
            n(itf.CLOCK, 2)]                 # the controller (use_sim_time) and ClockWatch
-    ctl = [n(itf.EFFORT_COMMANDS, 1), n(f'/{itf.CONTROLLER_NODE}/state', 0)]
+    ctl = [n(itf.EFFORT_COMMANDS, 1), n(itf.CONTROLLER_STATE_TOPIC, 0)]
     return sim, ctl
 
 

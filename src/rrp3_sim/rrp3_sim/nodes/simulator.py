@@ -28,8 +28,8 @@ import numpy as np
 from rrp3_controllers import validation as v
 from rrp3_controllers.ros_params import (ParamSpec, SubscriberGate, ValidatedParameters, drain,
                                          final_log, flush_publishers, help_text,
-                                         hot_publisher_events, parse_expected_subscribers, print_help_if_asked,
-                                         run_node, running)
+                                         hot_publisher_events, parse_expected_subscribers,
+                                         print_help_if_asked, run_node, running)
 from rrp3_controllers.validation import ParameterValueError
 from rrp3_description import interfaces as itf
 from rrp3_description import load_robot
@@ -203,17 +203,16 @@ class SimulatorNode:
         reliable = QoSProfile(depth=itf.PUBLISHER_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                               history=HistoryPolicy.KEEP_LAST)
         self._JointState, self._Clock = JointState, Clock
-        self.pub_js, self.pub_wrench, self.pub_pose, self.pub_clock = (
-            self.node.create_publisher(t, topic, reliable, event_callbacks=hot_publisher_events())
-            for t, topic in zip((JointState, WrenchStamped, PoseStamped, Clock), PUBLISHED))
+        self.pubs = {topic: self.node.create_publisher(t, topic, reliable,
+                                                       event_callbacks=hot_publisher_events())
+                     for t, topic in zip((JointState, WrenchStamped, PoseStamped, Clock), PUBLISHED)}
+        self.pub_js, self.pub_wrench, self.pub_pose, self.pub_clock = self.pubs.values()
         # The control path keeps the latest command only (README, "Interfaces").
         latest = QoSProfile(depth=itf.CONTROL_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                             history=HistoryPolicy.KEEP_LAST)
         self.sub_cmd = self.node.create_subscription(
             Float64MultiArray, itf.EFFORT_COMMANDS, self._on_command, latest)
-        self.gate = SubscriberGate(dict(zip(PUBLISHED, (self.pub_js, self.pub_wrench,
-                                                        self.pub_pose, self.pub_clock))),
-                                   s.expected_subscribers, self.log)
+        self.gate = SubscriberGate(self.pubs, s.expected_subscribers, self.log)
 
         # Reused messages: only the numbers change from step to step.
         self.msg_js = JointState()
@@ -398,8 +397,8 @@ class SimulatorNode:
                 self.safe_episodes += 1
             safe = now_safe
             self.safe_steps += safe
-            now = time.monotonic()
-            if self.safe_episodes > logged_episodes and now - logged_at >= WATCHDOG_LOG_S:
+            if self.safe_episodes > logged_episodes and (
+                    (now := time.monotonic()) - logged_at >= WATCHDOG_LOG_S):
                 s = self.params.settings
                 self.log.warning(
                     f'no valid command on {itf.EFFORT_COMMANDS} newer than {s.command_timeout} s '
@@ -478,7 +477,7 @@ class SimulatorNode:
         """Wait (timeout_s at most) until every reliable subscriber acknowledged
         what was published; run() calls it at the end of a run, run_node after
         a signal."""
-        flush_publishers((self.pub_js, self.pub_wrench, self.pub_pose, self.pub_clock), timeout_s)
+        flush_publishers(self.pubs.values(), timeout_s)
 
     def close(self) -> None:
         s = self.params.settings

@@ -30,7 +30,7 @@ HARD_TIMEOUT_S = 90
 #: Who else listens to each node's topics in a closed loop: the controller
 #: (joint states; /clock for use_sim_time) and the simulator (commands).
 SIMULATOR_LISTENERS = {itf.JOINT_STATES: 1, itf.WRENCH: 0, itf.EE_POSE: 0, itf.CLOCK: 1}
-CONTROLLER_LISTENERS = {itf.EFFORT_COMMANDS: 1, f'/{itf.CONTROLLER_NODE}/state': 0}
+CONTROLLER_LISTENERS = {itf.EFFORT_COMMANDS: 1, itf.CONTROLLER_STATE_TOPIC: 0}
 
 
 class HardTimeout(Exception):
