@@ -198,10 +198,10 @@ def test_wall_contact_at_rest_force_is_stiffness_times_penetration(ros):
     # PD + g towards a pose behind the wall: it ends pressed against it, at rest.
     ros.start('controller', 'controller', params={'q_desired': [0.0, -0.1, 0.0]})
     wait_sim_time(probe, poses, 3.0, 60)
+    p = poses[-1]
+    wait_sim_time(probe, wrenches, stamp_s(p), 30)     # its wrench (topics arrive independently)
     with probe.lock:
-        by_stamp = {stamp_s(m): m for m in wrenches}
-        p = poses[-1]
-        w = by_stamp[stamp_s(p)]
+        w = {stamp_s(m): m for m in wrenches}[stamp_s(p)]
     assert w.header.frame_id == 'base_link'
     pos = np.array([p.pose.position.x, p.pose.position.y, p.pose.position.z])
     delta = float(np.dot(np.array(point) - pos, normal))

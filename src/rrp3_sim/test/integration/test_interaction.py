@@ -104,7 +104,9 @@ def test_operational_pd_gravity_reaches_a_reachable_target(ros):
     assert not s.force_valid
     assert np.max(np.abs(arr(late, 'error'))) < 1e-3, (arr(late, 'error')[-1], ros.logs())
     np.testing.assert_allclose(s.reference, target)
-    # The measurement is the real end-effector position (the simulator's /ee_pose).
+    # The measurement is the real end-effector position (the simulator's /ee_pose;
+    # each topic arrives in order, not in step with the others: wait for s's pose).
+    wait_sim_time(probe, poses, stamp_s(s), 30)
     with probe.lock:
         by_stamp = {stamp_s(p): p for p in poses}
     p = by_stamp[stamp_s(s)].pose.position
@@ -181,6 +183,7 @@ def _compliance_run(ros, params, K, x_d, T=2.5):
     probe, states, _ = closed_loop(ros, {'controller': 'compliance', 'x_desired': x_d.tolist(),
                                          **params}, T, sim=wall_params(K))
     late = window(probe, states, T - 0.5)
+    wait_sim_time(probe, wrenches, stamp_s(late[-1]), 30)   # the wrenches of those states
     with probe.lock:
         f = {stamp_s(w): w.wrench.force for w in wrenches}
     forces = np.array([[f[stamp_s(s)].x, f[stamp_s(s)].y, f[stamp_s(s)].z] for s in late])
