@@ -27,7 +27,8 @@ from typing import Iterable, Optional
 DOMAIN_RANGE = range(101, 0, -1)
 LEASE_DIR = Path(tempfile.gettempdir()) / 'rrp3-domains'
 #: After a stop signal the recorder takes what was published before it for
-#: this long at most (wall seconds); stop_all gives it that long before SIGTERM.
+#: this long at most (wall seconds), saying so every second; stop_all waits
+#: that long at most while it does (a silent recorder: the usual grace).
 RECORDER_DRAIN_MAX_S = 60.0
 
 
@@ -120,12 +121,20 @@ class NodeProcess:
         except ProcessLookupError:
             pass
 
-    def stop(self, grace: float = 5.0) -> int:
-        """SIGINT, then SIGTERM, then SIGKILL (to the whole group); the exit code."""
+    def stop(self, grace: float = 5.0, busy_max_s: float = 0.0) -> int:
+        """SIGINT, then SIGTERM, then SIGKILL (to the whole group); the exit code.
+
+        busy_max_s > 0: after SIGINT, wait on (busy_max_s at most) as long as
+        the child's log keeps growing within each grace period: a recorder
+        draining its backlog says so every second, a hung child stays silent.
+        """
         for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 2.0), (signal.SIGKILL, 5.0)):
             if self.proc.poll() is not None:
                 break
             self._signal(sig)
+            if sig == signal.SIGINT and busy_max_s > 0.0:
+                self._wait_while_busy(grace, busy_max_s)
+                continue
             try:
                 self.proc.wait(timeout=wait)
             except subprocess.TimeoutExpired:
@@ -134,6 +143,20 @@ class NodeProcess:
         self._signal(signal.SIGKILL)
         self._log.close()
         return self.proc.returncode if self.proc.returncode is not None else -9
+
+    def _wait_while_busy(self, quiet_s: float, max_s: float) -> None:
+        end = time.monotonic() + max_s
+        size, changed = -1, time.monotonic()
+        while self.proc.poll() is None and time.monotonic() < end:
+            now_size = self.log_path.stat().st_size
+            if now_size != size:
+                size, changed = now_size, time.monotonic()
+            elif time.monotonic() - changed > quiet_s:
+                return
+            try:
+                self.proc.wait(timeout=0.2)
+            except subprocess.TimeoutExpired:
+                pass
 
     def output(self) -> str:
         if not self._log.closed:
@@ -162,7 +185,7 @@ class ProcessGroup:
                 codes[child.name] = child.stop(grace)
         for child in self.children:
             if child.name == 'recorder':
-                codes[child.name] = child.stop(max(grace, RECORDER_DRAIN_MAX_S + 5.0))
+                codes[child.name] = child.stop(grace, busy_max_s=RECORDER_DRAIN_MAX_S + 5.0)
         return codes
 
     def __enter__(self) -> 'ProcessGroup':

@@ -54,6 +54,12 @@ RECOVER_FRACTION = 0.5
 #: The watchdog's warnings come at most this often (wall seconds); the
 #: closing summary counts every episode.
 WATCHDOG_LOG_S = 5.0
+#: Realtime: a simulator that fell more than this many periods behind the
+#: wall clock (descheduled on a busy machine) drops the lost time instead of
+#: stepping it in a burst with one held command (sim time then runs slower
+#: than the wall, as a simulator's real-time factor < 1; the closing line
+#: gives the factor).
+MAX_CATCH_UP_STEPS = 2
 
 SPECS = (
     ParamSpec('rate', 'Integration rate [Hz]; the step is 1/rate.', read_only=True),
@@ -408,8 +414,8 @@ class SimulatorNode:
             if not self.fresh:
                 self.steps_without_fresh += 1
             self._step(u)
-            if next_t < time.perf_counter_ns() - 100 * period:
-                next_t = time.perf_counter_ns()   # far behind (e.g. suspended): do not race
+            if next_t < time.perf_counter_ns() - MAX_CATCH_UP_STEPS * period:
+                next_t = time.perf_counter_ns()   # behind: drop the lost time, no burst
         if self.diverged:
             self._hold_after_divergence(executor)
         elif self.plant.k > 0:
@@ -491,7 +497,8 @@ class SimulatorNode:
         if s.mode == 'realtime' and self.periods_ns:
             per = np.array(self.periods_ns) * 1e-6
             msg += (f'; loop period p50 {np.percentile(per, 50):.3f} ms, '
-                    f'p99 {np.percentile(per, 99):.3f} ms')
+                    f'p99 {np.percentile(per, 99):.3f} ms, real-time factor '
+                    f'{len(per) * s.step_ns * 1e-6 / per.sum():.2f}')
         final_log(self.node.get_name(), msg)
 
     def destroy_node(self) -> None:

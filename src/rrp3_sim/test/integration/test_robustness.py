@@ -27,32 +27,47 @@ def command(effort, tag_ns=None):
     return msg
 
 
-@pytest.mark.timeout(120)
+def read_states(bag):
+    """/controller/state of a bag, decoded by an independent reader (mcap)."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    with open(next(bag.glob('*.mcap')), 'rb') as f:
+        return [m for _, _, _, m in make_reader(f, decoder_factories=[DecoderFactory()])
+                .iter_decoded_messages(topics=['/controller/state'])]
+
+
+@pytest.mark.timeout(180)
 @pytest.mark.parametrize('law, target', [
     ('joint_pd_gravity', {'q_desired': [0.8, -0.05, 0.6]}),
     ('operational_inverse_dynamics', {'x_desired': [0.5, -0.25, 0.28]}),
 ])
-def test_realtime_control_under_two_busy_loops_converges_and_stays_off_the_stops(ros, law, target):
-    probe = ros.probe()
-    box = probe.listen(itf.JOINT_STATES, JointState, depth=20000)
-    states = probe.listen('/controller/state', ControllerState, depth=20000)
+def test_realtime_control_under_two_busy_loops_converges_and_stays_off_the_stops(
+        ros, tmp_path, law, target):
+    """6 s of sim time in realtime mode beside two busy loops; the controller's
+    states are recorded by the recorder (a test probe in this process would
+    lag behind under the load) and read back from the bag."""
+    bag = tmp_path / 'bag'
     with busy_loops(2):
-        sim = ros.start('simulator', 'simulator', params={
-            'mode': 'realtime',
-            'expected_subscribers': probe.expected_subscribers(SIMULATOR_LISTENERS)})
-        ros.start('controller', 'controller', params={
+        rec = ros.start('recorder', 'recorder', params={'bag': str(bag),
+                                                        'topics': ['/controller/state']})
+        sim = ros.start('simulator', 'simulator', params={'mode': 'realtime', 'end_time': 6.0})
+        ctl = ros.start('controller', 'controller', params={
             'controller': law, **target,
-            'expected_subscribers': probe.expected_subscribers(CONTROLLER_LISTENERS)})
-        probe.wait_for(lambda: states and stamp_s(states[-1]) >= 6.0, 100, '6 s of sim time')
-        sim.stop()
-    with probe.lock:
-        q = np.array([m.position for m in box])
-        late = [s for s in states if stamp_s(s) >= 5.0]
-    assert len(q) > 1000 and len(late) > 100, ros.logs()
-    # Never at a joint stop (the arm once ended pinned at q = (pi, 0, pi)) ...
-    assert np.all(q > LOWER + 1e-3) and np.all(q < UPPER - 1e-3), (q.min(axis=0), q.max(axis=0))
+            'expected_subscribers': ['/effort_controller/commands=1', '/controller/state=1']})
+        assert sim.proc.wait(timeout=150) == 0, ros.logs()
+        assert ctl.stop() == 0 and rec.stop() == 0, ros.logs()
+    states = read_states(bag)
+    t = np.array([stamp_s(s) for s in states])
+    # (realtime: the simulator steps on the safe effort until the controller's first answer)
+    assert t[0] < 2.0 and t[-1] > 5.9, (t[:3], t[-3:])
+    assert len(states) > 1000, ros.logs()
+    if law == 'joint_pd_gravity':
+        # Never at a joint stop (the arm once ended pinned at q = (pi, 0, pi)) ...
+        q = np.array([s.measurement for s in states])
+        assert np.all(q > LOWER + 1e-3) and np.all(q < UPPER - 1e-3), (q.min(axis=0), q.max(axis=0))
+    assert np.all(np.isfinite([s.effort for s in states]))
     # ... and converged to the target within 1e-3.
-    err = np.array([s.error for s in late])
+    err = np.array([s.error for s, ti in zip(states, t) if ti >= 5.0])
     assert np.max(np.abs(err)) < 1e-3, (np.max(np.abs(err), axis=0), sim.output()[-1500:])
 
 
@@ -118,10 +133,16 @@ def test_realtime_bag_ends_at_the_signal_with_every_step_under_load(ros, tmp_pat
         for _, channel, message in make_reader(f).iter_messages():
             stamps.setdefault(channel.topic, []).append(message.log_time)
     js = stamps[itf.JOINT_STATES]
-    # Every state the simulator published, from t = 0 to the one after its
-    # last step (the signal): nothing lost at the start, in the middle or at the tail.
-    assert js == [k * 1_000_000 for k in range(steps + 1)], (len(js), steps, js[:3], js[-3:])
-    assert len(stamps[itf.CLOCK]) == steps + 1 and len(stamps[itf.WRENCH]) == steps + 1
+    # Every state the simulator published from t = 0 on, up to the signal:
+    # nothing lost at the start, in the middle or at the tail. Its last state
+    # (after its last step) may come after the recorder's own signal: then it
+    # is counted as published after the stop, not written.
+    import json
+    after = json.loads((tmp_path / 's.json').read_text())['after_stop']
+    assert js == [k * 1_000_000 for k in range(len(js))], (len(js), steps, js[:3], js[-3:])
+    for topic in (itf.JOINT_STATES, itf.CLOCK, itf.WRENCH, itf.EE_POSE):
+        assert len(stamps[topic]) + after[topic] == steps + 1, (topic, after, steps)
+        assert after[topic] <= 1, after
     assert 'lag' in rec.output() and 'failed 0' in rec.output(), rec.output()[-2000:]
 
 
