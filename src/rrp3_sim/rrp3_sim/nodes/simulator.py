@@ -28,8 +28,8 @@ import numpy as np
 from rrp3_controllers import validation as v
 from rrp3_controllers.ros_params import (ParamSpec, SubscriberGate, ValidatedParameters, drain,
                                          final_log, flush_publishers, help_text,
-                                         hot_publisher_events, parse_expected_subscribers, print_help_if_asked,
-                                         run_node, running)
+                                         hot_publisher_events, parse_expected_subscribers,
+                                         print_help_if_asked, run_node, running)
 from rrp3_controllers.validation import ParameterValueError
 from rrp3_description import interfaces as itf
 from rrp3_description.resources import load_parameter_defaults
@@ -53,6 +53,12 @@ RECOVER_FRACTION = 0.5
 #: The watchdog's warnings come at most this often (wall seconds); the
 #: closing summary counts every episode.
 WATCHDOG_LOG_S = 5.0
+#: Realtime: a simulator that fell more than this many periods behind the
+#: wall clock (descheduled on a busy machine) drops the lost time instead of
+#: stepping it in a burst with one held command (sim time then runs slower
+#: than the wall, as a simulator's real-time factor < 1; the closing line
+#: gives the factor).
+MAX_CATCH_UP_STEPS = 2
 
 SPECS = (
     ParamSpec('rate', 'Integration rate [Hz]; the step is 1/rate.', read_only=True),
@@ -204,17 +210,16 @@ class SimulatorNode:
         reliable = QoSProfile(depth=itf.PUBLISHER_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                               history=HistoryPolicy.KEEP_LAST)
         self._JointState, self._Clock = JointState, Clock
-        self.pub_js, self.pub_wrench, self.pub_pose, self.pub_clock = (
-            self.node.create_publisher(t, topic, reliable, event_callbacks=hot_publisher_events())
-            for t, topic in zip((JointState, WrenchStamped, PoseStamped, Clock), PUBLISHED))
+        self.pubs = {topic: self.node.create_publisher(t, topic, reliable,
+                                                       event_callbacks=hot_publisher_events())
+                     for t, topic in zip((JointState, WrenchStamped, PoseStamped, Clock), PUBLISHED)}
+        self.pub_js, self.pub_wrench, self.pub_pose, self.pub_clock = self.pubs.values()
         # The control path keeps the latest command only (README, "Interfaces").
         latest = QoSProfile(depth=itf.CONTROL_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                             history=HistoryPolicy.KEEP_LAST)
         self.sub_cmd = self.node.create_subscription(
             Float64MultiArray, itf.EFFORT_COMMANDS, self._on_command, latest)
-        self.gate = SubscriberGate(dict(zip(PUBLISHED, (self.pub_js, self.pub_wrench,
-                                                        self.pub_pose, self.pub_clock))),
-                                   s.expected_subscribers, self.log)
+        self.gate = SubscriberGate(self.pubs, s.expected_subscribers, self.log)
 
         # Reused messages: only the numbers change from step to step.
         self.msg_js = JointState()
@@ -399,8 +404,8 @@ class SimulatorNode:
                 self.safe_episodes += 1
             safe = now_safe
             self.safe_steps += safe
-            now = time.monotonic()
-            if self.safe_episodes > logged_episodes and now - logged_at >= WATCHDOG_LOG_S:
+            if self.safe_episodes > logged_episodes and (
+                    (now := time.monotonic()) - logged_at >= WATCHDOG_LOG_S):
                 s = self.params.settings
                 self.log.warning(
                     f'no valid command on {itf.EFFORT_COMMANDS} newer than {s.command_timeout} s '
@@ -410,8 +415,8 @@ class SimulatorNode:
             if not self.fresh:
                 self.steps_without_fresh += 1
             self._step(u)
-            if next_t < time.perf_counter_ns() - 100 * period:
-                next_t = time.perf_counter_ns()   # far behind (e.g. suspended): do not race
+            if next_t < time.perf_counter_ns() - MAX_CATCH_UP_STEPS * period:
+                next_t = time.perf_counter_ns()   # behind: drop the lost time, no burst
         if self.diverged:
             self._hold_after_divergence(executor)
         elif self.plant.k > 0:
@@ -479,7 +484,7 @@ class SimulatorNode:
         """Wait (timeout_s at most) until every reliable subscriber acknowledged
         what was published; run() calls it at the end of a run, run_node after
         a signal."""
-        flush_publishers((self.pub_js, self.pub_wrench, self.pub_pose, self.pub_clock), timeout_s)
+        flush_publishers(self.pubs.values(), timeout_s)
 
     def close(self) -> None:
         s = self.params.settings
@@ -493,7 +498,8 @@ class SimulatorNode:
         if s.mode == 'realtime' and self.periods_ns:
             per = np.array(self.periods_ns) * 1e-6
             msg += (f'; loop period p50 {np.percentile(per, 50):.3f} ms, '
-                    f'p99 {np.percentile(per, 99):.3f} ms')
+                    f'p99 {np.percentile(per, 99):.3f} ms, real-time factor '
+                    f'{len(per) * s.step_ns * 1e-6 / per.sum():.2f}')
         final_log(self.node.get_name(), msg)
 
     def destroy_node(self) -> None:
