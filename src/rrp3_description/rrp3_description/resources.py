@@ -59,6 +59,18 @@ def flatten(tree: dict, prefix: str = '') -> dict:
     return out
 
 
+def unflatten(flat: dict) -> dict:
+    """Dotted names as nested mappings, the inverse of flatten: {'wall.k': 1} -> {'wall': {'k': 1}}."""
+    tree: dict = {}
+    for key, value in flat.items():
+        *heads, last = key.split('.')
+        d = tree
+        for h in heads:
+            d = d.setdefault(h, {})
+        d[last] = value
+    return tree
+
+
 def load_parameter_defaults(package: str, filename: str) -> dict:
     """The ``/**: ros__parameters:`` block of ``<share>/<package>/config/<filename>``.
 

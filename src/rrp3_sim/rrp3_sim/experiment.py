@@ -22,6 +22,7 @@ from datetime import datetime
 from pathlib import Path
 
 from .background import BackgroundNode
+from .nodes.simulator import DIVERGED_LOG
 from .processes import ProcessGroup, executable, isolated_env
 from .scenario import Scenario, ScenarioError, load_scenario, params_file
 
@@ -30,6 +31,10 @@ CONNECT_TIMEOUT_S = 60.0
 
 class ExperimentError(RuntimeError):
     """The experiment could not run to its end; the message says why."""
+
+
+class ExperimentDiverged(ExperimentError):
+    """The simulator's integration diverged (it stops stepping, so the run cannot end)."""
 
 
 def _say(msg: str) -> None:
@@ -120,6 +125,9 @@ def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool =
                                       f'see {out / "logs"}')
             if now - last >= 1.0:
                 last = now
+                if DIVERGED_LOG in sim.output():
+                    raise ExperimentDiverged('the simulator says: ' + next(
+                        l for l in sim.output().splitlines() if DIVERGED_LOG in l).strip())
                 if watch.t >= 0.0:
                     say(f't = {watch.t:6.2f} / {scenario.duration:g} s sim ({now - t0:5.1f} s wall)')
                 else:

@@ -26,7 +26,7 @@ from pathlib import Path
 import yaml
 
 from rrp3_controllers.validation import ParameterValueError
-from rrp3_description.resources import flatten, load_parameter_defaults
+from rrp3_description.resources import flatten, load_parameter_defaults, unflatten
 
 from .bag import SUITE_TOPICS
 
@@ -147,13 +147,7 @@ def load_scenario(path) -> Scenario:
 
 def params_file(node_params: dict) -> str:
     """A ROS 2 params file (``/**: ros__parameters:``) of dotted parameters."""
-    tree: dict = {}
-    for k, v in node_params.items():
-        *heads, last = k.split('.')
-        d = tree
-        for h in heads:
-            d = d.setdefault(h, {})
-        d[last] = _uniform(v)
+    tree = unflatten({k: _uniform(v) for k, v in node_params.items()})
     return yaml.safe_dump({'/**': {'ros__parameters': tree}}, sort_keys=False)
 
 
@@ -169,3 +163,22 @@ def shipped_scenarios() -> list[Path]:
     from rrp3_description.resources import share_file
     d = share_file('rrp3_sim', 'config', 'scenarios')
     return sorted(d.glob('*.yaml'))
+
+
+def find_scenario(ref: str, base_dir: Path | None = None) -> Path | None:
+    """A scenario file from a path (as given, or relative to base_dir) or a
+    shipped scenario's stem or name (e.g. 08_force_inner_position_p or
+    force_inner_position_p); None if nothing matches."""
+    for p in (Path(ref), *(() if base_dir is None else (Path(base_dir) / ref,))):
+        if p.is_file():
+            return p
+    for p in shipped_scenarios():
+        if p.stem == ref:
+            return p
+    for p in shipped_scenarios():
+        try:
+            if (yaml.safe_load(p.read_text(encoding='utf-8')) or {}).get('name') == ref:
+                return p
+        except (OSError, yaml.YAMLError):
+            continue
+    return None

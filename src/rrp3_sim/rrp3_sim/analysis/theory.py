@@ -39,6 +39,11 @@ def _steady_force(m, cs, w):
     return m.get('force', {}).get('steady_measured')
 
 
+def _along(f, f_d, n):
+    """The force error f_d - f along n (None when f was not measured)."""
+    return None if f is None else float((f_d - np.asarray(f, dtype=float)) @ n)
+
+
 def _wall(sim: dict):
     n = np.asarray(sim['wall.normal'], dtype=float)
     n = n / np.linalg.norm(n)
@@ -99,6 +104,8 @@ def predict(scenario, robot) -> Prediction | None:
         err = (float(f_d @ n) - k * float((x_r - np.asarray(c['x_desired'])) @ n)) / (1.0 + kf * k)
         p.rows.append(('steady force with C_F = K_F: f_d - err n, err = (f_d.n - K (x_r - x_d).n) '
                        '/ (1 + K_F K) [N]', f_d - err * n, _steady_force, 0.01))
+        p.rows.append(('steady force error along n, err = (f_d.n - K (x_r - x_d).n) / (1 + K_F K) '
+                       '[N]', err, lambda m, cs, w: _along(_steady_force(m, cs, w), f_d, n), 0.01))
         return p
     if law in ('force_inner_position', 'force_inner_velocity', 'parallel_force_position'):
         p.rows.append(('steady force = f_desired (integral action / velocity loop) [N]', f_d,

@@ -36,6 +36,9 @@ from ..plant import INTEGRATORS, Plant, PlantDiverged, PlantError, step_ns_for_r
 from ..sensor import ForceSensor
 from ..wall import Wall, WallError
 
+#: Logged once when the plant diverges (the experiment runner watches for it).
+DIVERGED_LOG = 'integration diverged'
+
 MODES = ('realtime', 'lockstep')
 SAFE_EFFORTS = ('gravity_hold', 'zero')
 #: At the end of a run (end_time) the simulator waits this long at most for
@@ -308,7 +311,7 @@ class SimulatorNode:
             self.plant.step(u)
         except PlantDiverged as e:
             self.diverged = True
-            self.log.error(f'integration diverged, stepping stopped (last finite state kept): {e}')
+            self.log.error(f'{DIVERGED_LOG}, stepping stopped (last finite state kept): {e}')
         self.fresh = False
 
     def run(self, executor) -> None:

@@ -1,0 +1,390 @@
+"""The sweep command: many runs of one scenario, on Dask.
+
+    sweep SWEEP.yaml --out DIR [--workers N | --scheduler tcp://HOST:PORT] [--ros] [--bags]
+
+Expands the sweep file (sweepfile.py: a base scenario, a grid, random
+samples) into runs and hands them to Dask workers: a LocalCluster of N worker
+processes with one thread each (default: one per core), or an existing
+cluster at --scheduler (dask scheduler / dask worker, dask-jobqueue,
+Kubernetes; its workers need rrp3 installed and DIR on a shared filesystem).
+
+Each run is the fast in-process mode by default, or with --ros a full ROS
+experiment (the experiment runner: recorder, controller and simulator
+processes), each in its own private ROS domain.
+
+DIR holds: results.csv (and results.parquet if pyarrow is importable), one
+row per run; runs/<run>/ each run's outputs (metrics.json, figures/, its
+scenario.yaml; bag/ only with --bags) and result.json once it finished;
+scenarios/<run>.yaml the run's scenario (replayable with `experiment`);
+figures/ the sweep's figures; plan.json what the sweep is.
+
+Re-running the same command skips the runs that finished (ok or diverged)
+and retries the failed and unfinished ones (after Ctrl-C or a lost worker).
+A failed run is a row with its reason, never the end of the sweep.
+
+Exit status: 0 when every run finished (ok or diverged), 1 when some failed,
+2 for a bad sweep file or DIR, 130 on Ctrl-C.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import shutil
+import sys
+import time
+import traceback
+from pathlib import Path
+
+from .sweepfile import Run, Sweep, SweepError, cell_value, load_sweep
+
+#: Statuses of a finished run (a rerun skips them); 'failed' runs are retried.
+FINISHED = ('ok', 'diverged')
+
+
+def _say(msg: str) -> None:
+    print(f'[sweep] {msg}', file=sys.stderr, flush=True)
+
+
+# ------------------------------------------------------------------ one run
+def _run_fast(scenario, out: Path, bags: bool) -> dict:
+    """One run in fast mode (issue 11 part 1: rrp3_sim.fast)."""
+    from .fast import run as fast_run
+    return fast_run(scenario, out, write_bag=bags, figures=True)
+
+
+def _run_ros(scenario, out: Path, bags: bool) -> dict:
+    """One run as a full ROS experiment, in a domain of its own."""
+    from .experiment import run
+    os.environ.pop('ROS_DOMAIN_ID', None)          # always a leased, private domain
+    metrics = run(scenario, out, overwrite=True, quiet=True)['metrics']
+    if not bags:
+        shutil.rmtree(out / 'bag', ignore_errors=True)
+    return metrics
+
+
+def flatten_metrics(metrics: dict) -> dict:
+    """metrics.json as one row: nested keys and list indices joined by dots."""
+    def items(prefix, v):
+        if isinstance(v, dict):
+            for k, x in v.items():
+                yield from items(f'{prefix}{k}.', x)
+        elif isinstance(v, list):
+            for i, x in enumerate(v):
+                yield from items(f'{prefix}{i}.', x)
+        else:
+            yield prefix[:-1], v
+    return dict(items('', metrics))
+
+
+def _saturated(metrics: dict, scenario) -> bool:
+    """Did any joint's applied effort reach its limit?"""
+    from rrp3_description import load_robot
+    peak = metrics.get('peak_effort')
+    if peak is None:
+        return False
+    limit = load_robot(scenario.simulator.get('robot_description_file') or None).effort_limit
+    return any(p >= (1.0 - 1e-9) * lim for p, lim in zip(peak, limit))
+
+
+def run_one(task: dict) -> dict:
+    """One run of a sweep, on a worker: its row of results.csv. Never raises
+    for the run's own failures (they are its status and reason); writes
+    runs/<run>/result.json last, which marks the run finished."""
+    from .plant import PlantDiverged
+    from .experiment import ExperimentDiverged
+    from .scenario import load_scenario
+    t0 = time.monotonic()
+    out = Path(task['out'])
+    shutil.rmtree(out, ignore_errors=True)        # what an interrupted attempt left
+    scenario_file = Path(task['scenario_file'])
+    scenario_file.parent.mkdir(parents=True, exist_ok=True)
+    scenario_file.write_text(task['scenario_text'])
+    row = {'run': task['run'], 'status': 'ok', 'reason': '', 'saturated': False}
+    metrics: dict = {}
+    try:
+        scenario = load_scenario(scenario_file)
+        metrics = (_run_ros if task['ros'] else _run_fast)(scenario, out, task['bags'])
+        if metrics.get('status') == 'diverged':
+            row.update(status='diverged', reason=str(metrics.get('reason', '')))
+        row['saturated'] = _saturated(metrics, scenario)
+    except (PlantDiverged, ExperimentDiverged) as e:
+        row.update(status='diverged', reason=str(e))
+    except Exception as e:  # noqa: BLE001 - a failed run is a row, with its reason
+        row.update(status='failed', reason=f'{type(e).__name__}: {e}'.strip())
+        (out / 'logs').mkdir(parents=True, exist_ok=True)
+        (out / 'logs' / 'sweep_error.txt').write_text(traceback.format_exc())
+    row['wall_s'] = round(time.monotonic() - t0, 3)
+    row['metrics'] = flatten_metrics({k: v for k, v in metrics.items() if k != 'status'})
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / 'result.json.tmp'
+    tmp.write_text(json.dumps(row))
+    tmp.replace(out / 'result.json')
+    return row
+
+
+# ------------------------------------------------------------------ results
+def result_rows(sweep: Sweep, plan: list[Run], done: dict) -> tuple[list[str], list[dict]]:
+    """(columns, rows) of results.csv: run, status, reason, saturated, the swept
+    keys, wall_s, then every metric column seen, in the order first seen."""
+    rows, metric_cols = [], {}
+    for r in plan:
+        res = done.get(r.run)
+        if res is None:
+            continue
+        row = {'run': r.run, 'status': res['status'], 'reason': res['reason'],
+               'saturated': res['saturated'], **{k: cell_value(v) for k, v in r.overrides.items()},
+               'wall_s': res.get('wall_s')}
+        for k, v in res.get('metrics', {}).items():
+            metric_cols.setdefault(k, None)
+            row[k] = cell_value(v)
+        rows.append(row)
+    cols = ['run', 'status', 'reason', 'saturated', *sweep.keys, 'wall_s',
+            *(k for k in metric_cols if k not in sweep.keys)]
+    return cols, rows
+
+
+def write_results(out: Path, cols: list[str], rows: list[dict]) -> list[Path]:
+    """results.csv, and results.parquet when pyarrow is importable."""
+    tmp = out / 'results.csv.tmp'
+    with open(tmp, 'w', newline='') as f:
+        w = csv.DictWriter(f, fieldnames=cols, extrasaction='ignore')
+        w.writeheader()
+        w.writerows(rows)
+    tmp.replace(out / 'results.csv')
+    written = [out / 'results.csv']
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        return written
+    columns = {}
+    for c in cols:
+        vals = [r.get(c) for r in rows]
+        given = [v for v in vals if v is not None]
+        if all(isinstance(v, bool) for v in given):
+            columns[c] = pa.array(vals, type=pa.bool_())
+        elif all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in given):
+            columns[c] = pa.array([None if v is None else float(v) for v in vals], type=pa.float64())
+        else:
+            columns[c] = pa.array([None if v is None else str(v) for v in vals], type=pa.string())
+    pq.write_table(pa.table(columns), out / 'results.parquet')
+    written.append(out / 'results.parquet')
+    return written
+
+
+# ------------------------------------------------------------------ progress
+class Progress:
+    """count/total, rate and ETA on stderr: one line redrawn on a terminal,
+    a line every few seconds otherwise (logs, CI)."""
+
+    def __init__(self, total: int, skipped: int, stream=sys.stderr, every_s: float = 5.0) -> None:
+        self.total, self.done, self.failed = total, skipped, 0
+        self.skipped = skipped
+        self.stream = stream
+        self.tty = stream.isatty()
+        self.every_s = every_s
+        self.t0 = self._last = time.monotonic()
+
+    def update(self, status: str) -> None:
+        self.done += 1
+        self.failed += status != 'ok'
+        now = time.monotonic()
+        if self.tty or now - self._last >= self.every_s or self.done == self.total:
+            self._last = now
+            self._draw(now)
+
+    def _draw(self, now: float) -> None:
+        new = self.done - self.skipped
+        rate = new / max(now - self.t0, 1e-9)
+        left = self.total - self.done
+        eta = time.strftime('%H:%M:%S', time.gmtime(left / rate)) if rate > 0 else '--:--:--'
+        width = 30
+        filled = int(width * self.done / max(self.total, 1))
+        line = (f'[sweep] [{"#" * filled}{"." * (width - filled)}] {self.done}/{self.total} runs'
+                f' ({self.failed} not ok)  {rate:.2f} runs/s  ETA {eta}')
+        self.stream.write(('\r' + line) if self.tty else line + '\n')
+        if self.tty and self.done == self.total:
+            self.stream.write('\n')
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.tty and self.done < self.total:
+            self.stream.write('\n')
+            self.stream.flush()
+
+
+# ------------------------------------------------------------------ the sweep
+def _plan_doc(sweep: Sweep, plan: list[Run], ros: bool) -> dict:
+    return {'sweep': str(sweep.path), 'scenario': sweep.base.path.read_text(),
+            'mode': 'ros' if ros else 'fast',
+            'runs': {r.run: r.overrides for r in plan}}
+
+
+def _finished(out: Path, plan: list[Run]) -> dict:
+    done = {}
+    for r in plan:
+        p = out / 'runs' / r.run / 'result.json'
+        try:
+            res = json.loads(p.read_text())
+        except (OSError, ValueError):
+            continue
+        if res.get('status') in FINISHED:
+            done[r.run] = res
+    return done
+
+
+def _client(workers: int | None, scheduler: str | None):
+    from dask.distributed import Client, LocalCluster
+    if scheduler:
+        client = Client(scheduler, timeout='30s')
+        if workers:
+            _say(f'waiting for {workers} workers at {scheduler}')
+            client.wait_for_workers(workers, timeout=120)
+        return client, None
+    n = workers or len(os.sched_getaffinity(0))
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=40)
+    return Client(cluster), cluster
+
+
+def run_sweep(sweep: Sweep, out: Path, *, ros: bool = False, bags: bool = False,
+              workers: int | None = None, scheduler: str | None = None,
+              overwrite: bool = False, progress_stream=sys.stderr) -> list[dict]:
+    """Run (or resume) a sweep into out; the rows of results.csv."""
+    out = Path(out).resolve()
+    plan = sweep.runs()
+    doc = _plan_doc(sweep, plan, ros)
+    plan_path = out / 'plan.json'
+    if plan_path.exists() and not overwrite:
+        old = json.loads(plan_path.read_text())
+        if {k: old.get(k) for k in ('scenario', 'mode', 'runs')} != \
+                {k: doc[k] for k in ('scenario', 'mode', 'runs')}:
+            raise SweepError(f'{out} holds another sweep ({old.get("sweep")}, {old.get("mode")} '
+                             'mode); use another --out, or --overwrite to replace it')
+    elif out.exists() and any(out.iterdir()) and not overwrite:
+        raise SweepError(f'{out} exists, is not empty and holds no sweep; use another --out '
+                         'or --overwrite')
+    if overwrite and out.exists():
+        shutil.rmtree(out)
+    out.mkdir(parents=True, exist_ok=True)
+    plan_path.write_text(json.dumps(doc, indent=1))
+    done = _finished(out, plan)
+    todo = [r for r in plan if r.run not in done]
+    _say(f'{sweep.path.name}: {len(plan)} runs of {sweep.base.name} '
+         f'({len(done)} already finished, {len(todo)} to run) '
+         f'in {"ROS" if ros else "fast"} mode -> {out}')
+    progress = Progress(len(plan), len(done), progress_stream)
+    try:
+        if todo:
+            _dispatch(sweep, out, todo, done, ros, bags, workers, scheduler, progress)
+    finally:
+        progress.close()
+        cols, rows = result_rows(sweep, plan, done)
+        written = write_results(out, cols, rows)
+        _say(f'{len(rows)} of {len(plan)} rows in ' + ', '.join(str(p) for p in written))
+    from .analysis.sweep_figures import sweep_figures
+    figs = sweep_figures(sweep, rows, out / 'figures')
+    if figs:
+        _say(f'figures: {", ".join(str(p) for p in figs)}')
+    bad = [r for r in rows if r['status'] != 'ok']
+    for r in bad[:10]:
+        _say(f'run {r["run"]}: {r["status"]}: {r["reason"][:300]}')
+    if len(bad) > 10:
+        _say(f'... and {len(bad) - 10} more not ok (see results.csv)')
+    return rows
+
+
+def _dispatch(sweep, out, todo, done, ros, bags, workers, scheduler, progress) -> None:
+    from dask.distributed import as_completed
+    client, cluster = _client(workers, scheduler)
+    try:
+        _say(f'dask: {len(client.scheduler_info()["workers"])} workers at '
+             f'{client.scheduler.address}')
+        tasks = [{'run': r.run, 'scenario_text': sweep.scenario_text(r),
+                  'scenario_file': str(out / 'scenarios' / f'{r.run}.yaml'),
+                  'out': str(out / 'runs' / r.run), 'ros': ros, 'bags': bags} for r in todo]
+        futures = client.map(run_one, tasks, key=[f'rrp3-run-{out}-{t["run"]}' for t in tasks],
+                             pure=False)
+        by_key = {f.key: t for f, t in zip(futures, tasks)}
+        for fut in as_completed(futures):
+            try:
+                res = fut.result()
+            except Exception as e:  # noqa: BLE001 - a lost worker: this run failed, retry later
+                res = {'run': by_key[fut.key]['run'], 'status': 'failed', 'saturated': False,
+                       'reason': f'{type(e).__name__}: {e}', 'metrics': {}}
+            done[res['run']] = res
+            progress.update(res['status'])
+            fut.release()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(
+        prog='sweep', description=__doc__.split('\n\n')[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog='\n\n'.join(__doc__.split('\n\n')[1:]) + '\n\nShipped sweeps: '
+        'share/rrp3_sim/config/sweeps/ (sweep --list). The sweep file format: '
+        'see the README, "Sweeps".')
+    ap.add_argument('sweep', nargs='?', help='sweep YAML file, or the name of a shipped one')
+    ap.add_argument('--out', type=Path, help='output directory (default: runs/sweep_<name>)')
+    ap.add_argument('--workers', type=int, metavar='N',
+                    help='local worker processes (default: one per core); with --scheduler, '
+                    'wait until N workers have joined')
+    ap.add_argument('--scheduler', metavar='tcp://HOST:PORT',
+                    help='an existing Dask scheduler instead of a local cluster')
+    ap.add_argument('--ros', action='store_true',
+                    help='each run as a full ROS experiment (processes, DDS) instead of fast mode')
+    ap.add_argument('--bags', action='store_true', help="keep each run's bag")
+    ap.add_argument('--overwrite', action='store_true', help='replace what DIR holds')
+    ap.add_argument('--list', action='store_true', help='list the shipped sweeps and exit')
+    args = ap.parse_args(argv)
+    if args.list:
+        for p in shipped_sweeps():
+            print(p.stem, '\t', p)
+        return 0
+    if not args.sweep:
+        ap.error('a sweep file is required (see --list)')
+    if args.workers is not None and args.workers < 1:
+        ap.error(f'--workers must be >= 1, got {args.workers}')
+    path = Path(args.sweep)
+    if not path.exists():
+        named = [p for p in shipped_sweeps() if p.stem == args.sweep]
+        path = named[0] if named else path
+    if not args.ros:
+        try:
+            import rrp3_sim.fast  # noqa: F401 - the fast mode, issue 11 part 1
+        except ImportError:
+            print('[sweep] error: the fast mode (rrp3_sim.fast) is not in this build; '
+                  'use --ros to run each as a ROS experiment', file=sys.stderr)
+            return 2
+    try:
+        sweep = load_sweep(path)
+        out = args.out or Path('runs') / f'sweep_{path.stem}'
+        rows = run_sweep(sweep, out, ros=args.ros, bags=args.bags, workers=args.workers,
+                         scheduler=args.scheduler, overwrite=args.overwrite)
+    except SweepError as e:
+        print(f'[sweep] error: {e}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print('[sweep] interrupted: the finished runs are in results.csv; rerun the same '
+              'command to resume', file=sys.stderr)
+        return 130
+    except OSError as e:
+        print(f'[sweep] error: {e}', file=sys.stderr)
+        return 2
+    return 1 if any(r['status'] == 'failed' for r in rows) else 0
+
+
+def shipped_sweeps() -> list[Path]:
+    """The sweep files this package ships."""
+    from rrp3_description.resources import share_file
+    return sorted(share_file('rrp3_sim', 'config', 'sweeps').glob('*.yaml'))
+
+
+if __name__ == '__main__':
+    sys.exit(main())
