@@ -10,6 +10,9 @@ bag); stops everything, with no orphans even on Ctrl-C; then analyses the bag.
 
 DIR holds: bag/ (rosbag2, MCAP), params/ (the resolved parameters of each
 node, as params files), logs/, recorder_stats.json, metrics.json, figures/.
+
+Exit status: 0 done, 2 a bad scenario or a failed run, 3 the simulator's
+integration diverged (the nodes are stopped), 130 interrupted.
 """
 from __future__ import annotations
 
@@ -27,6 +30,8 @@ from .processes import ProcessGroup, executable, isolated_env
 from .scenario import Scenario, ScenarioError, load_scenario, params_file
 
 CONNECT_TIMEOUT_S = 60.0
+#: Exit status of `experiment` when the simulator's integration diverged.
+EXIT_DIVERGED = 3
 
 
 class ExperimentError(RuntimeError):
@@ -192,6 +197,9 @@ def main(argv=None) -> int:
         scenario = load_scenario(path)
         out = args.out or Path('runs') / datetime.now().strftime('%Y%m%d_%H%M%S') / scenario.name
         run(scenario, out, args.overwrite, not args.no_analysis)
+    except ExperimentDiverged as e:
+        print(f'[experiment] diverged: {e}', file=sys.stderr)
+        return EXIT_DIVERGED
     except (ScenarioError, ExperimentError) as e:
         print(f'[experiment] error: {e}', file=sys.stderr)
         return 2

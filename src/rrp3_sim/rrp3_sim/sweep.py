@@ -41,6 +41,8 @@ from .sweepfile import Run, Sweep, SweepError, cell_value, load_sweep
 
 #: Statuses of a finished run (a rerun skips them); 'failed' runs are retried.
 FINISHED = ('ok', 'diverged')
+#: Default wall-time limit of one --ros run (a run that hangs fails, the sweep goes on).
+RUN_TIMEOUT_S = 600.0
 
 
 def _say(msg: str) -> None:
@@ -54,14 +56,50 @@ def _run_fast(scenario, out: Path, bags: bool) -> dict:
     return fast_run(scenario, out, write_bag=bags, figures=True)
 
 
-def _run_ros(scenario, out: Path, bags: bool) -> dict:
-    """One run as a full ROS experiment, in a domain of its own."""
-    from .experiment import run
-    os.environ.pop('ROS_DOMAIN_ID', None)          # always a leased, private domain
-    metrics = run(scenario, out, overwrite=True, quiet=True)['metrics']
+def _die_with_parent() -> None:
+    """In a child: SIGINT when the process that started it dies (a lost or
+    stopped worker), so that the experiment still stops its nodes."""
+    import ctypes
+    import signal
+    ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGINT))      # PR_SET_PDEATHSIG
+
+
+def _run_ros(scenario, out: Path, bags: bool, timeout_s: float) -> dict:
+    """One run as a full ROS experiment: the `experiment` executable (which
+    stops its nodes on SIGINT), in a leased private domain, at most timeout_s."""
+    import subprocess
+
+    from .experiment import EXIT_DIVERGED, ExperimentDiverged
+    from .processes import executable
+    env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
+    proc = subprocess.Popen([executable('experiment'), str(scenario.path), '--out', str(out)],
+                            env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, preexec_fn=_die_with_parent)
+    try:
+        output, _ = proc.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        proc.send_signal(2)
+        try:
+            output, _ = proc.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            output, _ = proc.communicate()
+        output += f'\n[sweep] stopped after {timeout_s:g} s (--run-timeout)\n'
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    (out / 'logs').mkdir(parents=True, exist_ok=True)
+    (out / 'logs' / 'experiment.log').write_text(output)
+    last = next((line for line in reversed(output.splitlines()) if line.strip()), '')
+    if proc.returncode == EXIT_DIVERGED:
+        raise ExperimentDiverged(last.removeprefix('[experiment] diverged: '))
+    if proc.returncode != 0:
+        raise RuntimeError(f'experiment exited with code {proc.returncode}: {last} '
+                           f'(see {out / "logs"})')
     if not bags:
         shutil.rmtree(out / 'bag', ignore_errors=True)
-    return metrics
+    return json.loads((out / 'metrics.json').read_text())
 
 
 def flatten_metrics(metrics: dict) -> dict:
@@ -105,7 +143,8 @@ def run_one(task: dict) -> dict:
     metrics: dict = {}
     try:
         scenario = load_scenario(scenario_file)
-        metrics = (_run_ros if task['ros'] else _run_fast)(scenario, out, task['bags'])
+        metrics = (_run_ros(scenario, out, task['bags'], task['timeout_s']) if task['ros']
+                   else _run_fast(scenario, out, task['bags']))
         if metrics.get('status') == 'diverged':
             row.update(status='diverged', reason=str(metrics.get('reason', '')))
         row['saturated'] = _saturated(metrics, scenario)
@@ -245,13 +284,14 @@ def _client(workers: int | None, scheduler: str | None):
         return client, None
     n = workers or len(os.sched_getaffinity(0))
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=40)
+                           dashboard_address=None, silence_logs=50)
     return Client(cluster), cluster
 
 
 def run_sweep(sweep: Sweep, out: Path, *, ros: bool = False, bags: bool = False,
               workers: int | None = None, scheduler: str | None = None,
-              overwrite: bool = False, progress_stream=sys.stderr) -> list[dict]:
+              overwrite: bool = False, timeout_s: float = RUN_TIMEOUT_S,
+              progress_stream=sys.stderr) -> list[dict]:
     """Run (or resume) a sweep into out; the rows of results.csv."""
     out = Path(out).resolve()
     plan = sweep.runs()
@@ -278,7 +318,7 @@ def run_sweep(sweep: Sweep, out: Path, *, ros: bool = False, bags: bool = False,
     progress = Progress(len(plan), len(done), progress_stream)
     try:
         if todo:
-            _dispatch(sweep, out, todo, done, ros, bags, workers, scheduler, progress)
+            _dispatch(sweep, out, todo, done, ros, bags, workers, scheduler, timeout_s, progress)
     finally:
         progress.close()
         cols, rows = result_rows(sweep, plan, done)
@@ -296,7 +336,8 @@ def run_sweep(sweep: Sweep, out: Path, *, ros: bool = False, bags: bool = False,
     return rows
 
 
-def _dispatch(sweep, out, todo, done, ros, bags, workers, scheduler, progress) -> None:
+def _dispatch(sweep, out, todo, done, ros, bags, workers, scheduler, timeout_s,
+              progress) -> None:
     from dask.distributed import as_completed
     client, cluster = _client(workers, scheduler)
     try:
@@ -304,7 +345,8 @@ def _dispatch(sweep, out, todo, done, ros, bags, workers, scheduler, progress) -
              f'{client.scheduler.address}')
         tasks = [{'run': r.run, 'scenario_text': sweep.scenario_text(r),
                   'scenario_file': str(out / 'scenarios' / f'{r.run}.yaml'),
-                  'out': str(out / 'runs' / r.run), 'ros': ros, 'bags': bags} for r in todo]
+                  'out': str(out / 'runs' / r.run), 'ros': ros, 'bags': bags,
+                  'timeout_s': timeout_s} for r in todo]
         futures = client.map(run_one, tasks, key=[f'rrp3-run-{out}-{t["run"]}' for t in tasks],
                              pure=False)
         by_key = {f.key: t for f, t in zip(futures, tasks)}
@@ -340,6 +382,9 @@ def main(argv=None) -> int:
     ap.add_argument('--ros', action='store_true',
                     help='each run as a full ROS experiment (processes, DDS) instead of fast mode')
     ap.add_argument('--bags', action='store_true', help="keep each run's bag")
+    ap.add_argument('--run-timeout', type=float, default=RUN_TIMEOUT_S, metavar='S',
+                    help='with --ros: stop a run after S wall seconds; it fails '
+                    '(default %(default)g)')
     ap.add_argument('--overwrite', action='store_true', help='replace what DIR holds')
     ap.add_argument('--list', action='store_true', help='list the shipped sweeps and exit')
     args = ap.parse_args(argv)
@@ -349,6 +394,8 @@ def main(argv=None) -> int:
         return 0
     if not args.sweep:
         ap.error('a sweep file is required (see --list)')
+    if not args.run_timeout > 0:
+        ap.error(f'--run-timeout must be > 0 s, got {args.run_timeout:g}')
     if args.workers is not None and args.workers < 1:
         ap.error(f'--workers must be >= 1, got {args.workers}')
     path = Path(args.sweep)
@@ -366,7 +413,8 @@ def main(argv=None) -> int:
         sweep = load_sweep(path)
         out = args.out or Path('runs') / f'sweep_{path.stem}'
         rows = run_sweep(sweep, out, ros=args.ros, bags=args.bags, workers=args.workers,
-                         scheduler=args.scheduler, overwrite=args.overwrite)
+                         scheduler=args.scheduler, overwrite=args.overwrite,
+                         timeout_s=args.run_timeout)
     except SweepError as e:
         print(f'[sweep] error: {e}', file=sys.stderr)
         return 2
