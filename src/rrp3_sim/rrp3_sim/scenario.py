@@ -110,20 +110,28 @@ def _resolve_controller(path: Path, given: dict) -> dict:
     return resolved
 
 
-def load_scenario(path) -> Scenario:
-    """Read and validate a scenario file."""
-    path = Path(path)
+def read_mapping(path: Path, keys: set, error: type = ScenarioError) -> dict:
+    """A YAML file's mapping, whose top-level keys are all in keys; else error
+    (a ValueError class) naming the file and the key."""
+    expected = ', '.join(sorted(keys))
     try:
         doc = yaml.safe_load(path.read_text(encoding='utf-8'))
     except OSError as e:
-        raise ScenarioError(f'{path}: cannot read: {e.strerror}') from None
+        raise error(f'{path}: cannot read: {e.strerror}') from None
     except yaml.YAMLError as e:
-        raise ScenarioError(f'{path}: not valid YAML: {e}') from None
+        raise error(f'{path}: not valid YAML: {e}') from None
     if not isinstance(doc, dict):
-        raise ScenarioError(f'{path}: expected a mapping with keys {", ".join(sorted(TOP_KEYS))}')
+        raise error(f'{path}: expected a mapping with keys {expected}')
     for k in doc:
-        if k not in TOP_KEYS:
-            _fail(path, str(k), f'unknown key; expected one of {", ".join(sorted(TOP_KEYS))}')
+        if k not in keys:
+            raise error(f'{path}: {k}: unknown key; expected one of {expected}')
+    return doc
+
+
+def load_scenario(path) -> Scenario:
+    """Read and validate a scenario file."""
+    path = Path(path)
+    doc = read_mapping(path, TOP_KEYS)
     duration = doc.get('duration')
     if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not duration > 0:
         _fail(path, 'duration', f'expected seconds of simulation time > 0, got {duration!r}')

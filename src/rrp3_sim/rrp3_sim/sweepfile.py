@@ -40,7 +40,7 @@ import yaml
 
 from rrp3_description.resources import flatten, unflatten
 
-from .scenario import Scenario, ScenarioError, find_scenario, load_scenario
+from .scenario import Scenario, ScenarioError, find_scenario, load_scenario, read_mapping
 
 TOP_KEYS = {'scenario', 'grid', 'random', 'figures'}
 RANDOM_KEYS = {'samples', 'seed', 'keys'}
@@ -244,17 +244,7 @@ def _load_figures(path: Path, doc) -> tuple:
 def load_sweep(path) -> Sweep:
     """Read and validate a sweep file (its base scenario and every grid point)."""
     path = Path(path)
-    try:
-        doc = yaml.safe_load(path.read_text(encoding='utf-8'))
-    except OSError as e:
-        raise SweepError(f'{path}: cannot read: {e.strerror}') from None
-    except yaml.YAMLError as e:
-        raise SweepError(f'{path}: not valid YAML: {e}') from None
-    if not isinstance(doc, dict):
-        raise SweepError(f'{path}: expected a mapping with keys {", ".join(sorted(TOP_KEYS))}')
-    for k in doc:
-        if k not in TOP_KEYS:
-            _fail(path, str(k), f'unknown key; expected one of {", ".join(sorted(TOP_KEYS))}')
+    doc = read_mapping(path, TOP_KEYS, SweepError)
     ref = doc.get('scenario')
     if not isinstance(ref, str) or not ref:
         _fail(path, 'scenario', 'expected the name of a shipped scenario or a path to one')
