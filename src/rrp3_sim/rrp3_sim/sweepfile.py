@@ -33,6 +33,7 @@ import itertools
 import json
 import numbers
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -105,9 +106,15 @@ class Sweep:
                 out.append(Run(f'{len(out):0{width}d}', ov))
         return out
 
+    @cached_property
+    def base_doc(self) -> dict:
+        """The base scenario's file as given (untouched keys keep the nodes' defaults)."""
+        return yaml.safe_load(self.base.path.read_text(encoding='utf-8'))
+
     def scenario_text(self, run: Run) -> str:
         """The run's scenario file: the base file with the run's overrides."""
-        return run_scenario_text(self.base, run.overrides, f'{self.base.name}-{run.run}')
+        return run_scenario_text(self.base, run.overrides, f'{self.base.name}-{run.run}',
+                                 self.base_doc)
 
 
 def cell_value(v):
@@ -145,10 +152,10 @@ def _parse_key(base: Scenario, key: str) -> tuple[str, str, int | None]:
                      + ', '.join(sorted(params)))
 
 
-def run_scenario_text(base: Scenario, overrides: dict, name: str) -> str:
-    """The base scenario's file with overrides applied to its given values
-    (untouched keys keep the nodes' defaults), as YAML text."""
-    doc = yaml.safe_load(base.path.read_text(encoding='utf-8'))
+def run_scenario_text(base: Scenario, overrides: dict, name: str, doc: dict | None = None) -> str:
+    """The base scenario's file (or its doc) with overrides applied to its given
+    values (untouched keys keep the nodes' defaults), as YAML text."""
+    doc = dict(yaml.safe_load(base.path.read_text(encoding='utf-8')) if doc is None else doc)
     given = {s: flatten(doc.get(s) or {}) for s in SECTIONS}
     for key, value in overrides.items():
         section, param, index = _parse_key(base, key)

@@ -178,3 +178,17 @@ def test_a_1d_sweep_with_random_keys_plots_each_metric_against_them(tmp_path):
     (fig,) = sweep_figures(sweep, rows, tmp_path / 'figs')
     assert fig.name == 'error.final_norm.png' and fig.stat().st_size > 10_000
     assert np.isfinite([r['error.final_norm'] for r in rows]).all()
+
+
+def test_the_shipped_force_sweep_loads_and_its_figures_name_the_theory_rows():
+    from rrp3_sim.sweep import shipped_sweeps
+    (path,) = [p for p in shipped_sweeps() if p.stem == 'force_p_kf_stiffness']
+    sweep = load_sweep(path)
+    assert sweep.base.law == 'force_inner_position' and sweep.varying == list(sweep.grid)
+    assert len(sweep.runs()) == 16
+    assert [f.theory for f in sweep.figures][:2] == ['theory.1.predicted', 'theory.0.predicted.1']
+    # theory.1 is the steady force error along n that analysis/theory.py predicts
+    from rrp3_description import load_robot
+    from rrp3_sim.analysis.theory import predict
+    rows = predict(sweep.base, load_robot()).rows
+    assert 'error along n' in rows[1][0] and abs(rows[1][1] - 10.0 / 3.0) < 1e-12
