@@ -373,7 +373,8 @@ def main(argv=None) -> int:
         'share/rrp3_sim/config/sweeps/ (sweep --list). The sweep file format: '
         'see the README, "Sweeps".')
     ap.add_argument('sweep', nargs='?', help='sweep YAML file, or the name of a shipped one')
-    ap.add_argument('--out', type=Path, help='output directory (default: runs/sweep_<name>)')
+    ap.add_argument('--out', type=Path, metavar='DIR',
+                    help='output directory (default: runs/sweep_<name>)')
     ap.add_argument('--workers', type=int, metavar='N',
                     help='local worker processes (default: one per core); with --scheduler, '
                     'wait until N workers have joined')

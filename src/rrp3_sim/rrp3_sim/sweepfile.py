@@ -41,7 +41,8 @@ import yaml
 
 from rrp3_description.resources import flatten, unflatten
 
-from .scenario import Scenario, ScenarioError, find_scenario, load_scenario, read_mapping
+from .scenario import (RUNNER_OWNED, Scenario, ScenarioError, find_scenario, load_scenario,
+                       read_mapping)
 
 TOP_KEYS = {'scenario', 'grid', 'random', 'figures'}
 RANDOM_KEYS = {'samples', 'seed', 'keys'}
@@ -148,8 +149,9 @@ def _parse_key(base: Scenario, key: str) -> tuple[str, str, int | None]:
         if int(tail) >= len(value):
             raise ValueError(f'{section}.{head} has {len(value)} elements, no index {tail}')
         return section, head, int(tail)
+    settable = set(params) - (RUNNER_OWNED if section == 'simulator' else set())
     raise ValueError(f'{section} has no parameter {rest!r}; expected one of '
-                     + ', '.join(sorted(params)))
+                     + ', '.join(sorted(settable)))
 
 
 def run_scenario_text(base: Scenario, overrides: dict, name: str, doc: dict | None = None) -> str:

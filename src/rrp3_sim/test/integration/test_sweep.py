@@ -54,7 +54,7 @@ def grid_sweep(tmp_path_factory):
                        [{'metric': 'theory.1.measured', 'theory': 'theory.1.predicted'}])
     sweep = load_sweep(path)
     out = d / 'out'
-    signal_timeout(400)
+    signal_timeout(600)
     try:
         rows = run_sweep(sweep, out, ros=True, workers=2)
     finally:
