@@ -54,7 +54,9 @@ def grid_sweep(tmp_path_factory):
                        [{'metric': 'theory.1.measured', 'theory': 'theory.1.predicted'}])
     sweep = load_sweep(path)
     out = d / 'out'
-    signal_timeout(600)
+    # 9 ROS experiments on 2 workers: ~2 min on an idle machine, 100-170 s per
+    # run under with-load beside other jobs (analysis and figures included).
+    signal_timeout(1200)
     try:
         rows = run_sweep(sweep, out, ros=True, workers=2)
     finally:
