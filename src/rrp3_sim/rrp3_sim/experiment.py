@@ -130,9 +130,9 @@ def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool =
                                       f'see {out / "logs"}')
             if now - last >= 1.0:
                 last = now
-                if DIVERGED_LOG in sim.output():
-                    raise ExperimentDiverged('the simulator says: ' + next(
-                        l for l in sim.output().splitlines() if DIVERGED_LOG in l).strip())
+                said = [line for line in sim.output().splitlines() if DIVERGED_LOG in line]
+                if said:
+                    raise ExperimentDiverged(f'the simulator says: {said[0].strip()}')
                 if watch.t >= 0.0:
                     say(f't = {watch.t:6.2f} / {scenario.duration:g} s sim ({now - t0:5.1f} s wall)')
                 else:
