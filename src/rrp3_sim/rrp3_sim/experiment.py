@@ -17,6 +17,9 @@ bag); stops everything, with no orphans even on Ctrl-C; then analyses the bag.
 DIR holds: bag/ (rosbag2, MCAP unless --storage or the scenario's recorder
 section says sqlite3), params/ (the resolved parameters of each
 node, as params files), logs/, recorder_stats.json, metrics.json, figures/.
+
+Exit status: 0 done, 2 a bad scenario or a failed run, 3 the simulator's
+integration diverged (the nodes are stopped), 130 interrupted.
 """
 from __future__ import annotations
 
@@ -30,16 +33,23 @@ from pathlib import Path
 from typing import Optional
 
 from .background import BackgroundNode
+from .nodes.simulator import DIVERGED_LOG
 from .processes import ProcessGroup, executable, isolated_env
 from .bag import STORAGES
 from .scenario import (Scenario, ScenarioError, find_scenario, load_scenario, params_file,
                        scenario_name, shipped_scenarios)
 
 CONNECT_TIMEOUT_S = 60.0
+#: Exit status of `experiment` when the simulator's integration diverged.
+EXIT_DIVERGED = 3
 
 
 class ExperimentError(RuntimeError):
     """The experiment could not run to its end; the message says why."""
+
+
+class ExperimentDiverged(ExperimentError):
+    """The simulator's integration diverged (it stops stepping, so the run cannot end)."""
 
 
 def _say(msg: str) -> None:
@@ -142,6 +152,9 @@ def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool =
                                       f'see {out / "logs"}')
             if now - last >= 1.0:
                 last = now
+                said = [line for line in sim.output().splitlines() if DIVERGED_LOG in line]
+                if said:
+                    raise ExperimentDiverged(f'the simulator says: {said[0].strip()}')
                 if watch.t >= 0.0:
                     say(f't = {watch.t:6.2f} / {scenario.duration:g} s sim ({now - t0:5.1f} s wall)')
                 else:
@@ -205,6 +218,9 @@ def main(argv=None) -> int:
         scenario = load_scenario(find_scenario(args.scenario))
         out = args.out or Path('runs') / datetime.now().strftime('%Y%m%d_%H%M%S') / scenario.name
         run(scenario, out, args.overwrite, not args.no_analysis, storage=args.storage)
+    except ExperimentDiverged as e:
+        print(f'[experiment] diverged: {e}', file=sys.stderr)
+        return EXIT_DIVERGED
     except (ScenarioError, ExperimentError) as e:
         print(f'[experiment] error: {e}', file=sys.stderr)
         return 2

@@ -24,11 +24,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Optional
 
 import yaml
 
 from rrp3_controllers.validation import ParameterValueError
-from rrp3_description.resources import flatten, load_parameter_defaults
+from rrp3_description.resources import flatten, load_parameter_defaults, unflatten
 
 from .bag import SUITE_TOPICS
 
@@ -130,20 +131,28 @@ def _resolve_recorder(path: Path, given: dict) -> dict:
     return {k: v for k, v in resolved.items() if k not in RECORDER_RUNNER_OWNED}
 
 
-def load_scenario(path) -> Scenario:
-    """Read and validate a scenario file."""
-    path = Path(path)
+def read_mapping(path: Path, keys: set, error: type = ScenarioError) -> dict:
+    """A YAML file's mapping, whose top-level keys are all in keys; else error
+    (a ValueError class) naming the file and the key."""
+    expected = ', '.join(sorted(keys))
     try:
         doc = yaml.safe_load(path.read_text(encoding='utf-8'))
     except OSError as e:
-        raise ScenarioError(f'{path}: cannot read: {e.strerror}') from None
+        raise error(f'{path}: cannot read: {e.strerror}') from None
     except yaml.YAMLError as e:
-        raise ScenarioError(f'{path}: not valid YAML: {e}') from None
+        raise error(f'{path}: not valid YAML: {e}') from None
     if not isinstance(doc, dict):
-        raise ScenarioError(f'{path}: expected a mapping with keys {", ".join(sorted(TOP_KEYS))}')
+        raise error(f'{path}: expected a mapping with keys {expected}')
     for k in doc:
-        if k not in TOP_KEYS:
-            _fail(path, str(k), f'unknown key; expected one of {", ".join(sorted(TOP_KEYS))}')
+        if k not in keys:
+            raise error(f'{path}: {k}: unknown key; expected one of {expected}')
+    return doc
+
+
+def load_scenario(path) -> Scenario:
+    """Read and validate a scenario file."""
+    path = Path(path)
+    doc = read_mapping(path, TOP_KEYS)
     duration = doc.get('duration')
     if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not duration > 0:
         _fail(path, 'duration', f'expected seconds of simulation time > 0, got {duration!r}')
@@ -168,13 +177,7 @@ def load_scenario(path) -> Scenario:
 
 def params_file(node_params: dict) -> str:
     """A ROS 2 params file (``/**: ros__parameters:``) of dotted parameters."""
-    tree: dict = {}
-    for k, v in node_params.items():
-        *heads, last = k.split('.')
-        d = tree
-        for h in heads:
-            d = d.setdefault(h, {})
-        d[last] = _uniform(v)
+    tree = unflatten({k: _uniform(v) for k, v in node_params.items()})
     return yaml.safe_dump({'/**': {'ros__parameters': tree}}, sort_keys=False)
 
 
@@ -202,12 +205,13 @@ def scenario_name(path: Path) -> str:
     return name if isinstance(name, str) and name else path.stem
 
 
-def find_scenario(arg: str) -> Path:
-    """A scenario given on the command line: a file, or a shipped scenario's
-    `name:` or file stem. ScenarioError listing the shipped names otherwise."""
-    path = Path(arg)
-    if path.exists():
-        return path
+def find_scenario(arg: str, base_dir: Optional[Path] = None) -> Path:
+    """A scenario given on the command line or in a sweep file: a file (as
+    given, or relative to base_dir), or a shipped scenario's `name:` or file
+    stem. ScenarioError listing the shipped names otherwise."""
+    for path in (Path(arg), *(() if base_dir is None else (Path(base_dir) / arg,))):
+        if path.is_file():
+            return path
     shipped = shipped_scenarios()
     for p in shipped:
         if arg in (p.stem, scenario_name(p)):
