@@ -168,19 +168,21 @@ def _record_signal(signum, frame) -> None:
 PARENT_ENV = 'RRP3_STOP_WITH_PARENT'
 
 
-def stop_with_parent() -> None:
-    """A node started by rrp3_sim.processes gets SIGTERM when its starter dies
-    (Linux: prctl PR_SET_PDEATHSIG), so that a runner or test killed with
-    SIGKILL leaves no orphan in its domain: the node stops as on Ctrl-C (the
-    recorder closes its bag). A no-op outside such a start or off Linux."""
+def stop_with_parent(sig: int = signal.SIGTERM) -> None:
+    """A process started with PARENT_ENV in its environment gets sig when its
+    starter dies (Linux: prctl PR_SET_PDEATHSIG, set here after exec, not in a
+    fork of a threaded parent), so that a runner, a sweep worker or a test
+    killed with SIGKILL leaves no orphan in its domain: a node stops as on
+    Ctrl-C (the recorder closes its bag), an experiment stops its nodes.
+    A no-op without PARENT_ENV or off Linux."""
     want = os.environ.get(PARENT_ENV)
     if not want or not sys.platform.startswith('linux'):
         return
     import ctypes
     pr_set_pdeathsig = 1
-    ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, int(signal.SIGTERM), 0, 0, 0)
+    ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, int(sig), 0, 0, 0)
     if os.getppid() != int(want):            # the starter died before prctl
-        signal.raise_signal(signal.SIGTERM)
+        signal.raise_signal(sig)
 
 
 def install_stop_signals(args=None) -> None:

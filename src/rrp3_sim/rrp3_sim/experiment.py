@@ -26,11 +26,14 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
+import signal
 import sys
 import time
 from datetime import datetime
 from pathlib import Path
 from typing import Optional
+
+from rrp3_controllers.ros_params import stop_with_parent
 
 from .background import BackgroundNode
 from .nodes.simulator import DIVERGED_LOG
@@ -215,6 +218,7 @@ def main(argv=None) -> int:
     if not args.scenario:
         ap.error('a scenario is required (see --list)')
     try:
+        stop_with_parent(signal.SIGINT)     # started by a sweep worker: stop with it
         scenario = load_scenario(find_scenario(args.scenario))
         out = args.out or Path('runs') / datetime.now().strftime('%Y%m%d_%H%M%S') / scenario.name
         run(scenario, out, args.overwrite, not args.no_analysis, storage=args.storage)

@@ -56,14 +56,6 @@ def _run_fast(scenario, out: Path, bags: bool) -> dict:
     return fast_run(scenario, out, write_bag=bags, figures=True)
 
 
-def _die_with_parent() -> None:
-    """In a child: SIGINT when the process that started it dies (a lost or
-    stopped worker), so that the experiment still stops its nodes."""
-    import ctypes
-    import signal
-    ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGINT))      # PR_SET_PDEATHSIG
-
-
 def _run_ros(scenario, out: Path, bags: bool, timeout_s: float) -> dict:
     """One run as a full ROS experiment: the `experiment` executable (which
     stops its nodes on SIGINT), in a leased private domain, at most timeout_s."""
@@ -71,10 +63,13 @@ def _run_ros(scenario, out: Path, bags: bool, timeout_s: float) -> dict:
 
     from .experiment import EXIT_DIVERGED, ExperimentDiverged
     from .processes import executable
+    from rrp3_controllers.ros_params import PARENT_ENV
     env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
+    # A lost or stopped worker: the experiment gets SIGINT and stops its nodes.
+    env[PARENT_ENV] = str(os.getpid())
     proc = subprocess.Popen([executable('experiment'), str(scenario.path), '--out', str(out)],
                             env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, preexec_fn=_die_with_parent)
+                            stderr=subprocess.STDOUT, text=True)
     try:
         output, _ = proc.communicate(timeout=timeout_s)
     except subprocess.TimeoutExpired:
