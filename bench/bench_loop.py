@@ -100,7 +100,11 @@ def build_laws(robot) -> tuple[list[LawSetup], list[tuple[str, str]]]:
         sig = inspect.signature(cls.__init__)
         kwargs, missing = {}, []
         for pname, p in list(sig.parameters.items())[1:]:
-            if pname == 'robot' or p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
+            if p.kind == p.VAR_KEYWORD:      # parameters that are no Python names ('lambda')
+                kwargs.update({k: values[k] for k in cls.parameters
+                               if k not in sig.parameters and k in values})
+                continue
+            if pname == 'robot' or p.kind == p.VAR_POSITIONAL:
                 continue
             if pname == 'reference':
                 continue

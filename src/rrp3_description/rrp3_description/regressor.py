@@ -81,25 +81,23 @@ def _add(a, b, c=1.0):
     return (a[0] + c * b[0], a[1] + c * b[1], a[2] + c * b[2])
 
 
-def _newton_euler_regressor(robot, T, v, a, gravity: bool) -> np.ndarray:
-    """Y_NE (n x 10 n) at the frames T of q: Y_NE pi = B a + C(q, v) v (+ g).
+def _link_wrenches(robot, T, v, a, gravity: bool) -> list:
+    """Per link k, (F_k, N_k) (3 x 10 each, base frame): its Newton-Euler force and
+    moment about its frame origin as linear maps of pi_k, for joint velocities v
+    and accelerations a (and gravity), so that projecting them on the joint axes
+    gives Y_NE with Y_NE pi = B a + C(q, v) v (+ g).
 
     Forward recursion of the velocities and accelerations in base_link (the
     Newton-Euler recursion of Siciliano sec. 7.5, written in the base frame),
-    then per link its wrench about its frame origin as a linear map of pi_k
-    (the Newton and Euler equations), projected on the axes of the joints
-    that carry it.
+    then the Newton and Euler equations of each link in its own frame.
     """
-    n = robot.n
-    Y = np.zeros((n, PARAMETERS_PER_LINK * n))
+    out = []
     omega = alpha = (0.0, 0.0, 0.0)
     acc = tuple(-float(x) for x in robot.params.gravity) if gravity else (0.0, 0.0, 0.0)
-    origins = [Tk[:3, 3] for Tk in T]
-    axes = [Tk[:3, 2] for Tk in T]
     revolute = robot.model.revolute
     v, a = [float(x) for x in v], [float(x) for x in a]
-    for j in range(n):
-        z, r = axes[j].tolist(), (origins[j + 1] - origins[j]).tolist()
+    for j in range(robot.n):
+        z, r = T[j][:3, 2].tolist(), (T[j + 1][:3, 3] - T[j][:3, 3]).tolist()
         if revolute[j]:
             alpha = _add(_add(alpha, z, a[j]), _cross(omega, z), v[j])
             omega = _add(omega, z, v[j])
@@ -115,27 +113,33 @@ def _newton_euler_regressor(robot, T, v, a, gravity: bool) -> np.ndarray:
         A_f[:, 1:4] = _skew(dw) + Sw @ Sw                       # dw x h + w x (w x h)
         A_n[:, 1:4] = -_skew(ab)                                # h x a
         A_n[:, 4:] = _inertia_map(dw) + Sw @ _inertia_map(w)    # I dw + w x (I w)
-        F, N = R @ A_f, R @ A_n                                 # base frame, about o_{j+1}
-        cols = slice(PARAMETERS_PER_LINK * j, PARAMETERS_PER_LINK * (j + 1))
-        for i in range(j + 1):
-            if revolute[i]:
-                Y[i, cols] = axes[i] @ (N + _skew(origins[j + 1] - origins[i]) @ F)
-            else:
-                Y[i, cols] = axes[i] @ F
-    return Y
+        out.append((R @ A_f, R @ A_n))
+    return out
 
 
 def regressor(robot, q, qd, qd_r, qdd_r) -> np.ndarray:
     """Y(q, q', q'_r, q''_r) (n x 10 n): Y pi = B q''_r + C(q, q') q'_r + g(q).
 
-    For one state (each argument n values); see the module doc for pi.
+    For one state (each argument n values); see the module doc for pi. The
+    two Newton-Euler passes of the polarisation are subtracted link by link,
+    then projected on the joint axes once.
     """
     _check_no_motors(robot)
     q, qd, qd_r, qdd_r = (np.asarray(x, dtype=float) for x in (q, qd, qd_r, qdd_r))
+    n = robot.n
     T = robot.frames(q)[1:-1]                      # frames 0 .. n, base_link
-    zero = np.zeros(robot.n)
-    return (_newton_euler_regressor(robot, T, 0.5 * (qd + qd_r), qdd_r, True)
-            - _newton_euler_regressor(robot, T, 0.5 * (qd - qd_r), zero, False))
+    plus = _link_wrenches(robot, T, 0.5 * (qd + qd_r), qdd_r, True)
+    minus = _link_wrenches(robot, T, 0.5 * (qd - qd_r), np.zeros(n), False)
+    revolute = robot.model.revolute
+    Y = np.zeros((n, PARAMETERS_PER_LINK * n))
+    for k in range(n):
+        F, N = plus[k][0] - minus[k][0], plus[k][1] - minus[k][1]
+        o_k = T[k + 1][:3, 3]
+        cols = slice(PARAMETERS_PER_LINK * k, PARAMETERS_PER_LINK * (k + 1))
+        for i in range(k + 1):                     # the joints that carry link k + 1
+            z = T[i][:3, 2]
+            Y[i, cols] = z @ (N + _skew(o_k - T[i][:3, 3]) @ F) if revolute[i] else z @ F
+    return Y
 
 
 def with_payload(robot, mass: float):
