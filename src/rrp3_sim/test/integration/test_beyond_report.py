@@ -40,6 +40,9 @@ def whole_run(ros, controller: dict, T: float, sim: dict | None = None):
     probe.wait_for(lambda: js and stamp_s(js[-1]) >= T, 30, f'joint states up to {T} s')
     with probe.lock:
         seen = list(js)
+    # State 0 is re-sent until the controller answers (README, "Lockstep
+    # protocol"): one copy of each stamp, in order.
+    seen = [m for i, m in enumerate(seen) if i == 0 or stamp_s(m) != stamp_s(seen[i - 1])]
     t = np.array([stamp_s(m) for m in seen])
     assert t[0] == 0.0 and np.allclose(np.diff(t), 1e-3), 'a gap in the joint states'
     return t, ROBOT.ee_position(np.array([m.position for m in seen])), probe, states
