@@ -96,6 +96,17 @@ def executable(name: str) -> str:
     return found
 
 
+def _die_with_parent() -> None:
+    """In the child, before exec: SIGTERM when the parent dies (Linux
+    prctl PR_SET_PDEATHSIG), so a runner or test killed with SIGKILL leaves
+    no orphans running in a domain that the next run may lease."""
+    try:
+        import ctypes
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))
+    except (OSError, AttributeError):
+        pass
+
+
 class NodeProcess:
     """One child process, its output in a log file, stoppable without fail."""
 
@@ -106,7 +117,8 @@ class NodeProcess:
         self.log_path = log_dir / f'{name}.log'
         self._log = open(self.log_path, 'wb')
         self.proc = subprocess.Popen(argv, env=env, stdout=self._log, stderr=subprocess.STDOUT,
-                                     stdin=subprocess.DEVNULL, start_new_session=True)
+                                     stdin=subprocess.DEVNULL, start_new_session=True,
+                                     preexec_fn=_die_with_parent)
 
     @property
     def pid(self) -> int:

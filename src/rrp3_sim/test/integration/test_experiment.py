@@ -134,10 +134,18 @@ def test_sigint_mid_run_leaves_a_readable_bag_and_no_orphans(ros, tmp_path):
         time.sleep(1.0)
         assert proc.poll() is None
         os.killpg(proc.pid, signal.SIGINT)
-        output, _ = proc.communicate(timeout=60)
+        try:
+            output, _ = proc.communicate(timeout=60)
+        except subprocess.TimeoutExpired as e:
+            logs = '\n'.join(f'--- {f.name}\n{f.read_text(errors="replace")[-1500:]}'
+                             for f in sorted((out / 'logs').glob('*.log')))
+            raise AssertionError(f'the runner did not stop within 60 s of SIGINT:\n{e.output}\n'
+                                 f'{logs}') from None
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
+        for pid in children_of(out):          # never leave a run behind in the domain
+            os.kill(pid, signal.SIGKILL)
     assert proc.returncode == 130, output
     assert 'interrupted' in output
     bag = read_bag(out / 'bag')
