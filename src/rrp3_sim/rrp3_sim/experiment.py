@@ -145,9 +145,11 @@ def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool =
         if bad:
             raise ExperimentError(f'nodes exited with errors {bad}; see {out / "logs"}')
     finally:
+        # The nodes first (they flush to live readers, and a hang in closing
+        # our own node can then never leave them running), our clock watch next.
+        group.stop_all()
         if watch is not None:
             watch.close()
-        group.stop_all()
         if lease is not None:
             lease.release()
     stats_path = out / 'recorder_stats.json'

@@ -142,7 +142,7 @@ def test_realtime_bag_ends_at_the_signal_with_every_step_under_load(ros, tmp_pat
     assert js == [k * 1_000_000 for k in range(len(js))], (len(js), steps, js[:3], js[-3:])
     for topic in (itf.JOINT_STATES, itf.CLOCK, itf.WRENCH, itf.EE_POSE):
         assert len(stamps[topic]) + after[topic] == steps + 1, (topic, after, steps)
-        assert after[topic] <= 1, after
+        assert after[topic] <= 2, after     # its last state, and maybe the tail of the one before
     assert 'lag' in rec.output() and 'failed 0' in rec.output(), rec.output()[-2000:]
 
 
