@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
+import signal
 import sys
 import time
 from datetime import datetime
@@ -167,6 +168,9 @@ def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool =
 
 
 def main(argv=None) -> int:
+    # Ctrl-C / SIGINT stops the run (KeyboardInterrupt below) also when this
+    # process inherited SIGINT ignored (started as a background job of a shell).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     ap = argparse.ArgumentParser(prog='experiment', description=__doc__.split('\n\n')[0],
                                  epilog='Shipped scenarios: ros2 pkg prefix rrp3_sim, then '
                                  'share/rrp3_sim/config/scenarios/ (or `experiment --list`).')
