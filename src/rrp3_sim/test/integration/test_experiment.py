@@ -31,6 +31,14 @@ def run_experiment(ros, scenario: Path, out: Path, timeout: float = 120.0):
                           env=ros.env, capture_output=True, text=True, timeout=timeout)
 
 
+def kill_all(pids) -> None:
+    for pid in pids:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
 def children_of(out: Path) -> list[int]:
     """PIDs of live processes whose command line names the run's directory."""
     pids = []
@@ -202,7 +210,16 @@ def test_sigint_mid_run_leaves_a_readable_bag_and_no_orphans(ros, tmp_path):
         time.sleep(1.0)
         assert proc.poll() is None
         os.killpg(proc.pid, signal.SIGINT)
-        output, _ = proc.communicate(timeout=60)
+        try:
+            output, _ = proc.communicate(timeout=60)
+        except subprocess.TimeoutExpired as e:
+            logs = '\n'.join(f'--- {f.name}\n{f.read_text(errors="replace")[-1500:]}'
+                             for f in sorted((out / 'logs').glob('*.log')))
+            raise AssertionError(f'the runner did not stop within 60 s of SIGINT:\n{e.output}\n'
+                                 f'{logs}') from None
+    except BaseException:
+        kill_all(children_of(out))            # never leave a run behind in the domain
+        raise
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
@@ -216,7 +233,9 @@ def test_sigint_mid_run_leaves_a_readable_bag_and_no_orphans(ros, tmp_path):
     deadline = time.monotonic() + 10
     while children_of(out) and time.monotonic() < deadline:
         time.sleep(0.2)
-    assert children_of(out) == []
+    left = children_of(out)
+    kill_all(left)
+    assert left == []
 
 
 @pytest.mark.timeout(120)
@@ -245,8 +264,7 @@ def test_a_runner_killed_outright_leaves_no_orphans_and_a_readable_bag(ros, tmp_
             time.sleep(0.2)
         assert children_of(out) == []
     finally:
-        for pid in children_of(out):
-            os.kill(pid, signal.SIGKILL)
+        kill_all(children_of(out))
     assert len(read_bag(out / 'bag').topics['/joint_states']) > 0
 
 
