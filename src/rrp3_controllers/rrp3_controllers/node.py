@@ -21,11 +21,9 @@ warning that names it and the reason.
 """
 from __future__ import annotations
 
-import array
 import math
 import sys
 import time
-from collections import OrderedDict
 from typing import Optional
 
 import numpy as np
@@ -35,10 +33,11 @@ from rrp3_description import load_robot
 from rrp3_description.resources import load_parameter_defaults, share_file
 
 from . import validation as v
-from .laws import JOINT, LAWS, TASK, ControlLaw, Measurement
+from .core import Answer, ControllerCore, law_settings
+from .laws import JOINT, LAWS, TASK
 from .ros_params import (ParamSpec, ValidatedParameters, final_log, flush_publishers,
                          help_text, print_help_if_asked, run_node, spin_until_shutdown)
-from .trajectory import Constant, point_to_point
+from .trajectory import Constant
 from .validation import ParameterValueError
 
 #: Parameters every law shares.
@@ -48,8 +47,6 @@ COMMON_SPECS = (
               '(or the state at a change of target) to the target, in the law\'s space; '
               '0 = a step.'),
 )
-#: The parameter that holds the target, by the space of the law's reference.
-TARGET = {JOINT: 'q_desired', TASK: 'x_desired'}
 #: Parameters some laws read; a law declares only those in its `parameters`.
 LAW_SPECS = {
     'q_desired': ParamSpec('q_desired', 'Joint-space target [rad, m, rad] (joint-space laws).'),
@@ -127,12 +124,14 @@ class ControllerNode:
         if self.law_cls is None:
             raise ParameterValueError(
                 f'controller: unknown law {name!r}; valid: {", ".join(LAWS)}')
-        self.target_name = TARGET[self.law_cls.space]
         specs = COMMON_SPECS + tuple(LAW_SPECS[p] for p in self.law_cls.parameters)
-        self.law: Optional[ControlLaw] = None
         self.params = ValidatedParameters(self.node, node_defaults(name), specs,
                                           self._build, self._apply)
-        self.law = self.params.settings['law']
+        self.rejected = 0
+        self._last_log: dict[str, float] = {}
+        # What the node computes per joint state lives in the core (shared
+        # with the fast in-process run): messages in, calls, messages out.
+        self.core = ControllerCore(self.robot, self.params.settings, self._throttled, self._reject)
         self._warn_target(self.params.settings)
 
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -141,9 +140,6 @@ class ControllerNode:
         self.pub_state = self.node.create_publisher(ControllerState, itf.CONTROLLER_STATE, out_qos)
         # The wrench subscription is created first: when a wrench and the
         # JointState of the same step are both waiting, the wrench is taken first.
-        self.wrenches: OrderedDict[int, np.ndarray] = OrderedDict()
-        self.synced = False           # wrench stamps equal joint-state stamps (simulation)
-        self.pending = None           # a JointState waiting for the wrench of its stamp
         if self.law_cls.needs_force:
             self.node.create_subscription(WrenchStamped, itf.WRENCH, self._on_wrench, qos)
         self.node.create_subscription(JointState, itf.JOINT_STATES, self._on_joint_state, qos)
@@ -160,37 +156,20 @@ class ControllerNode:
         self._cmd_dim = MultiArrayDimension()
         self._cmd.layout.dim = [self._cmd_dim]
         self._state_msg = ControllerState()
-        self.index: Optional[list[int]] = None     # joint order of incoming JointStates
-        self.t_last: Optional[float] = None
-        self.q_last: Optional[np.ndarray] = None
-        self.restart_trajectory = True
-        self.rejected = 0
-        self._last_log: dict[str, float] = {}
-        self.answered = 0
         self.log.info(f'controller: {name}, ' + ', '.join(
             f'{k} = {np.asarray(self.params.values[k]).tolist()}' for k in self.law_cls.parameters))
 
     # -- parameters ------------------------------------------------------
     def _build(self, p: dict) -> dict:
-        kwargs = {k: p[k] for k in self.law_cls.parameters}
-        law = self.law_cls(self.robot, **kwargs)
-        target = v.vector(self.target_name, p[self.target_name], self.n)
-        return {
-            'law': law,
-            'target': target,
-            'warning': law.check_target(target),
-            'trajectory_duration': v.scalar('trajectory_duration', p['trajectory_duration'],
-                                            minimum=0.0),
-        }
+        return law_settings(self.law_cls, self.robot, p)
 
     def _apply(self, settings: dict) -> None:
-        old = self.law
-        self.law = settings['law']
-        if old is not None:
-            self.law.set_reference(old.reference)
-            self.law.take_state(old)       # integrators carry over a gain change
-        self.restart_trajectory = True     # a new target: move there from where we are
+        self.core.apply(settings)          # integrators carry over, a move to the new target
         self._warn_target(settings)
+
+    @property
+    def law(self):
+        return self.core.law
 
     def _warn_target(self, settings: dict) -> None:
         if settings['warning']:
@@ -214,14 +193,6 @@ class ControllerNode:
         self.rejected += 1
         self._throttled('reject-' + what, f'rejected {what} ({self.rejected} so far): {why}')
 
-    def _joint_index(self, names) -> Optional[list[int]]:
-        if not names:
-            return list(range(self.n))
-        try:
-            return [list(names).index(j) for j in self.robot.joint_names]
-        except ValueError:
-            return None
-
     # -- references ------------------------------------------------------
     def _on_joint_reference(self, msg) -> None:
         try:
@@ -236,8 +207,7 @@ class ControllerNode:
         if self.law.space != JOINT:
             self._reject('reference', f'{self.law.name} takes a task-space reference')
             return
-        self.law.set_reference(lambda t, q=q, qd=qd, qdd=qdd: (q, qd, qdd))
-        self.restart_trajectory = False
+        self.core.set_reference(lambda t, q=q, qd=qd, qdd=qdd: (q, qd, qdd))
 
     def _task_vector(self, what: str, msg, vec) -> Optional[np.ndarray]:
         """The 3 numbers of a stamped task-space reference, or None (rejected)."""
@@ -263,8 +233,7 @@ class ControllerNode:
         warning = self.law.check_target(x)
         if warning:
             self._throttled('unreachable', warning)
-        self.law.set_reference(Constant(x))
-        self.restart_trajectory = False
+        self.core.set_reference(Constant(x))
 
     def _on_wrench_reference(self, msg) -> None:
         f = self._task_vector('wrench reference', msg, msg.wrench.force)
@@ -275,107 +244,39 @@ class ControllerNode:
             return
         self.law.set_force_desired(f)
 
-    def _start_trajectory(self, t: float, q: np.ndarray) -> None:
-        s = self.params.settings
-        start = self.law.coordinates(q)
-        self.law.set_reference(point_to_point(start, s['target'], t, s['trajectory_duration']))
-        self.restart_trajectory = False
-
     # -- measurements ----------------------------------------------------
     def _on_wrench(self, msg) -> None:
-        f = msg.wrench.force
-        force = np.array((f.x, f.y, f.z))
-        if not np.all(np.isfinite(force)):
-            self._reject('wrench', f'non-finite force {force.tolist()}')
-            return
-        stamp = itf.stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
-        self.wrenches[stamp] = force
-        while len(self.wrenches) > 64:
-            self.wrenches.popitem(last=False)
-        if self.pending is not None:
-            pending_stamp, msg_js = self.pending
-            if pending_stamp == stamp:
-                self.synced = True          # the simulator stamps both alike
-            elif self.synced:
-                return                      # not this state's wrench: wait for that one
-            self.pending = None
-            self._control(msg_js, force)
-
-    def _force_for(self, stamp: int, msg) -> Optional[np.ndarray]:
-        """The wrench of this step, or None when it must be waited for.
-
-        In simulation the wrench and the JointState of a step carry the same
-        stamp: the state waits for its own wrench (pending), which makes a
-        lockstep run deterministic whatever order the two arrive in. A real
-        sensor's stamps never equal the joint states': the latest wrench is used.
-        """
-        f = self.wrenches.get(stamp)
-        if f is not None:
-            self.synced = True
-            return f
-        if self.synced or not self.wrenches:
-            if not self.wrenches:
-                self._throttled('no-wrench', f'{self.law.name} waits for a force measurement on '
-                                f'{itf.WRENCH}; no command is sent until one arrives', 'info')
-            self.pending = (stamp, msg)     # answered when its (or a first) wrench arrives
-            return None
-        return next(reversed(self.wrenches.values()))
+        f, stamp = msg.wrench.force, msg.header.stamp
+        self._send(self.core.wrench(stamp.sec, stamp.nanosec, (f.x, f.y, f.z)))
 
     def _on_joint_state(self, msg) -> None:
-        force = None
-        if self.law_cls.needs_force:
-            stamp = itf.stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
-            force = self._force_for(stamp, msg)
-            if force is None:
-                return
-        self._control(msg, force)
-
-    def _control(self, msg, force) -> None:
-        idx = self._joint_index(msg.name)
-        if idx is None:
-            self._reject('joint state', f'names {list(msg.name)} lack some of '
-                         f'{list(self.robot.joint_names)}')
-            return
-        if len(msg.position) < max(idx) + 1 or len(msg.velocity) < max(idx) + 1:
-            self._reject('joint state', f'needs position and velocity for {self.n} joints, got '
-                         f'{len(msg.position)} positions, {len(msg.velocity)} velocities')
-            return
-        q = np.array([msg.position[i] for i in idx])
-        qd = np.array([msg.velocity[i] for i in idx])
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-            self._reject('joint state', f'non-finite q = {q.tolist()}, qd = {qd.tolist()}')
-            return
         stamp = msg.header.stamp
-        t = stamp.sec + stamp.nanosec * 1e-9
-        if self.restart_trajectory:
-            self._start_trajectory(t, q)
-        out = self.law.compute(Measurement(t, q, qd, force))
-        u = np.asarray(out.effort, dtype=float)
-        if not np.all(np.isfinite(u)):
-            self._throttled('nan', f'{self.law.name} produced a non-finite effort at t = {t:.4f} s '
-                            f'(q = {q.tolist()}); not sent', 'error')
+        self._send(self.core.joint_state(stamp.sec, stamp.nanosec, msg.name, msg.position,
+                                         msg.velocity))
+
+    def _send(self, a: Optional[Answer]) -> None:
+        """Publish the command and the state of an answer (the core's contents)."""
+        if a is None:
             return
         cmd, dim = self._cmd, self._cmd_dim
-        dim.label = itf.make_tag(itf.stamp_to_ns(stamp.sec, stamp.nanosec))
+        dim.label = a.tag
         dim.size = dim.stride = self.n
-        effort = array.array('d', u.tolist())
-        cmd.data = effort
+        cmd.data = a.effort
         self.pub_cmd.publish(cmd)
-        self.answered += 1
         st = self._state_msg
-        st.header.stamp = stamp
-        st.header.frame_id = '' if self.law.space == JOINT else itf.BASE_FRAME
-        st.controller = self.law.name
-        st.space = st.SPACE_JOINT if self.law.space == JOINT else st.SPACE_TASK
-        st.reference = array.array('d', np.asarray(out.reference, dtype=float).tolist())
-        st.measurement = array.array('d', np.asarray(out.measurement, dtype=float).tolist())
-        st.error = array.array('d', np.asarray(out.error, dtype=float).tolist())
-        st.effort = effort
-        st.force_valid = out.force_desired is not None
+        st.header.stamp.sec, st.header.stamp.nanosec = a.sec, a.nanosec
+        st.header.frame_id = a.frame_id
+        st.controller = a.controller
+        st.space = a.space
+        st.reference = a.reference
+        st.measurement = a.measurement
+        st.error = a.error
+        st.effort = a.effort
+        st.force_valid = a.force_desired is not None
         if st.force_valid:
-            fd, fm = out.force_desired, out.force_measured
-            st.force_desired.x, st.force_desired.y, st.force_desired.z = map(float, fd)
-            st.force_measured.x, st.force_measured.y, st.force_measured.z = map(float, fm)
+            fd, fm = a.force_desired, a.force_measured
+            st.force_desired.x, st.force_desired.y, st.force_desired.z = fd
+            st.force_measured.x, st.force_measured.y, st.force_measured.z = fm
         else:
             st.force_desired.x = st.force_desired.y = st.force_desired.z = 0.0
             st.force_measured.x = st.force_measured.y = st.force_measured.z = 0.0
@@ -387,7 +288,7 @@ class ControllerNode:
         flush_publishers((self.pub_cmd, self.pub_state), timeout_s)
 
     def close(self) -> None:
-        final_log(self.node.get_name(), f'controller: answered {self.answered} joint states, '
+        final_log(self.node.get_name(), f'controller: answered {self.core.answered} joint states, '
                   f'rejected {self.rejected} messages')
 
     def destroy_node(self) -> None:

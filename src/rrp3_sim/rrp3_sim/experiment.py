@@ -1,6 +1,6 @@
 """The experiment runner: one scenario, end to end, into a directory.
 
-    experiment SCENARIO.yaml [--out DIR] [--overwrite] [--no-analysis]
+    experiment SCENARIO.yaml [--out DIR] [--overwrite] [--no-analysis] [--fast]
 
 Starts the recorder, the controller and the simulator as separate processes
 (the executables users run), in an isolated ROS 2 domain unless the caller's
@@ -10,6 +10,9 @@ bag); stops everything, with no orphans even on Ctrl-C; then analyses the bag.
 
 DIR holds: bag/ (rosbag2, MCAP), params/ (the resolved parameters of each
 node, as params files), logs/, recorder_stats.json, metrics.json, figures/.
+
+--fast runs the same lockstep run in this one process without middleware
+(rrp3_sim.fast): the nodes' stepping code, the same bag, metrics and figures.
 """
 from __future__ import annotations
 
@@ -23,6 +26,7 @@ from pathlib import Path
 
 from .background import BackgroundNode
 from .processes import ProcessGroup, executable, isolated_env
+from .fast import FastRunError
 from .scenario import Scenario, ScenarioError, load_scenario, params_file
 
 CONNECT_TIMEOUT_S = 60.0
@@ -167,6 +171,9 @@ def main(argv=None) -> int:
     ap.add_argument('--out', type=Path, help='output directory (default: runs/<time>/<name>)')
     ap.add_argument('--overwrite', action='store_true', help='replace an existing output directory')
     ap.add_argument('--no-analysis', action='store_true', help='record only')
+    ap.add_argument('--fast', action='store_true',
+                    help='run in this process without middleware (rrp3_sim.fast): the same '
+                    'bag as the lockstep ROS run, many times faster')
     ap.add_argument('--list', action='store_true', help='list the shipped scenarios and exit')
     args = ap.parse_args(argv)
     from .scenario import shipped_scenarios
@@ -183,8 +190,17 @@ def main(argv=None) -> int:
     try:
         scenario = load_scenario(path)
         out = args.out or Path('runs') / datetime.now().strftime('%Y%m%d_%H%M%S') / scenario.name
+        if args.fast:
+            if args.no_analysis:
+                ap.error('--fast always analyses (its metrics come from the run in memory)')
+            from . import fast
+            m = fast.run(scenario, out, overwrite=args.overwrite, say=_say)
+            from .analysis.report import summary_lines
+            _say(f'status {m["status"]}; metrics and figures in {out}')
+            print('\n'.join(summary_lines(m)))
+            return 0 if m['status'] == 'ok' else 3
         run(scenario, out, args.overwrite, not args.no_analysis)
-    except (ScenarioError, ExperimentError) as e:
+    except (ScenarioError, ExperimentError, FastRunError) as e:
         print(f'[experiment] error: {e}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:

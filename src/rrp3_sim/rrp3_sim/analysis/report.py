@@ -11,7 +11,7 @@ from rrp3_description import load_robot
 
 from ..bag import BagError, find_bag, read_bag
 from . import figures, metrics
-from .series import controller_state, joint_states, wrench
+from .series import Series, controller_state, joint_states, wrench
 
 
 def _round(x, nd=6):
@@ -27,21 +27,35 @@ def _round(x, nd=6):
 def analyze_bag(bag_path: Path, fig_dir: Path, scenario=None) -> dict:
     """Metrics of a bag (and its figures in fig_dir). BagError if it can't be read."""
     bag = read_bag(bag_path)
+    return analyze_series(joint_states(bag), controller_state(bag), wrench(bag),
+                          {k: len(v) for k, v in bag.topics.items()}, fig_dir, scenario,
+                          bag=str(bag.path), title=bag.path.name)
+
+
+def analyze_series(js: Series, cs: Optional[Series], w: Optional[Series], messages: dict,
+                   fig_dir: Optional[Path], scenario=None, bag: Optional[str] = None,
+                   title: str = '') -> dict:
+    """Metrics of a run's series (those of its bag: series.py), and its figures
+    in fig_dir (None: no figures). ``messages``: the count per topic."""
     robot = load_robot()
-    js = joint_states(bag)
-    cs = controller_state(bag)
-    w = wrench(bag)
-    title = scenario.name if scenario is not None else (cs['controller'] if cs else bag.path.name)
-    fig_dir.mkdir(parents=True, exist_ok=True)
+    if scenario is not None:
+        title = scenario.name
+    elif cs is not None:
+        title = cs['controller']
     out: dict = {
-        'bag': str(bag.path),
-        'messages': {k: len(v) for k, v in bag.topics.items()},
+        'bag': bag,
+        'messages': dict(messages),
         'duration_s': float(js.t[-1] - js.t[0]),
     }
+    if fig_dir is None:
+        plot = lambda fn, name, *args: None  # noqa: E731 - no figures
+    else:
+        fig_dir.mkdir(parents=True, exist_ok=True)
+        plot = lambda fn, name, *args: fn(fig_dir / name, title, *args)  # noqa: E731
     joint_ref = cs if cs is not None and cs['space'] == 0 else None
-    figs = [figures.joints(fig_dir / 'joints.png', title, js.t, js['q'],
-                           None if joint_ref is None else (joint_ref.t, joint_ref['reference'])),
-            figures.efforts(fig_dir / 'efforts.png', title, js.t, js['effort'], robot.effort_limit)]
+    figs = [plot(figures.joints, 'joints.png', js.t, js['q'],
+                 None if joint_ref is None else (joint_ref.t, joint_ref['reference'])),
+            plot(figures.efforts, 'efforts.png', js.t, js['effort'], robot.effort_limit)]
     energy = robot.kinetic_energy(js['q'], js['qd']) + robot.potential_energy(js['q'])
     out['energy_J'] = {'initial': float(energy[0]), 'final': float(energy[-1]),
                        'min': float(np.min(energy)), 'max': float(np.max(energy))}
@@ -59,10 +73,9 @@ def analyze_bag(bag_path: Path, fig_dir: Path, scenario=None) -> dict:
             'settling_time_s': metrics.settling_time(cs.t, e),
             'overshoot_percent': metrics.overshoot_percent(cs['measurement']),
         }
-        figs.append(figures.errors(fig_dir / 'error.png', title, cs.t, e, task))
+        figs.append(plot(figures.errors, 'error.png', cs.t, e, task))
         if task:
-            figs.append(figures.task(fig_dir / 'task.png', title, cs.t, cs['measurement'],
-                                     cs['reference']))
+            figs.append(plot(figures.task, 'task.png', cs.t, cs['measurement'], cs['reference']))
         if cs['force_valid'].any():
             fd = cs['force_desired'][cs['force_valid']]
             fm = cs['force_measured'][cs['force_valid']]
@@ -72,14 +85,14 @@ def analyze_bag(bag_path: Path, fig_dir: Path, scenario=None) -> dict:
         out.setdefault('force', {})['steady_measured'] = metrics.steady(w['force'])
         out['force']['peak_norm'] = float(np.max(np.linalg.norm(w['force'], axis=1)))
         fd = cs['force_desired'] if cs is not None and cs['force_valid'].any() else None
-        figs.append(figures.forces(fig_dir / 'force.png', title, w.t, w['force'],
-                                   cs.t if fd is not None else None, fd))
+        figs.append(plot(figures.forces, 'force.png', w.t, w['force'],
+                         cs.t if fd is not None else None, fd))
     if scenario is not None:
         from .theory import predict
         pred = predict(scenario, robot)
         if pred:
             out['theory'] = pred.compare(out, cs, w)
-    out['figures'] = [str(p.name) for p in figs]
+    out['figures'] = [str(p.name) for p in figs if p is not None]
     return _round(out)
 
 

@@ -14,7 +14,6 @@ rrp3_sim.plant. Publishes /joint_states, /ft_sensor/wrench, /ee_pose and
 """
 from __future__ import annotations
 
-import array
 import math
 import sys
 import time
@@ -32,8 +31,8 @@ from rrp3_description import interfaces as itf
 from rrp3_description import load_robot
 from rrp3_description.resources import load_parameter_defaults
 
-from ..plant import INTEGRATORS, Plant, PlantDiverged, PlantError, step_ns_for_rate
-from ..sensor import ForceSensor
+from ..core import SimulatorCore
+from ..plant import INTEGRATORS, PlantError, step_ns_for_rate
 from ..wall import Wall, WallError
 
 MODES = ('realtime', 'lockstep')
@@ -180,11 +179,13 @@ class SimulatorNode:
         except (OSError, ValueError) as e:
             raise ParameterValueError(f'robot_description_file: {e}') from None
         self.robot0 = robot
+        # What the node computes per step lives in the core (shared with the
+        # fast in-process run): the node turns its outputs into messages.
         try:
-            self.plant = Plant(self._robot_for(s), s.step_ns, s.integrator, s.wall, s.q0, s.qd0)
+            self.core = SimulatorCore(robot, s)
         except PlantError as e:
             raise ParameterValueError(str(e)) from None
-        self.sensor = ForceSensor(self.plant.h, s.noise_std, s.filter_cutoff, s.seed)
+        self.plant = self.core.plant
         self.n = len(robot.joint_names)
 
         reliable = QoSProfile(depth=itf.PUBLISHER_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
@@ -225,15 +226,8 @@ class SimulatorNode:
             f'q0 = {s.q0.tolist()}, wall {"on: " + str(s.wall) if s.wall else "off"}')
 
     # -- parameters ------------------------------------------------------
-    def _robot_for(self, s: SimSettings):
-        if s.friction_viscous is None:
-            return self.robot0
-        return self.robot0.with_friction(viscous=s.friction_viscous)
-
     def _apply_runtime(self, s: SimSettings) -> None:
-        self.plant.robot = self._robot_for(s)
-        self.plant.wall = s.wall
-        self.sensor = ForceSensor(self.plant.h, s.noise_std, s.filter_cutoff, s.seed)
+        self.core.apply(s)
 
     # -- commands --------------------------------------------------------
     def _reject(self, why: str) -> None:
@@ -266,49 +260,40 @@ class SimulatorNode:
         self.answered = True
         self.accepted += 1
 
-    def safe_effort(self) -> np.ndarray:
-        s = self.params.settings
-        if s.safe_effort == 'zero':
-            return np.zeros(self.n)
-        return self.plant.robot.gravity(self.plant.q) - s.safe_damping * self.plant.qd
+    def safe_effort(self) -> list:
+        return self.core.safe_effort()
 
     # -- publishing ------------------------------------------------------
     def publish(self) -> None:
-        p = self.plant
-        sec, nsec = itf.ns_to_stamp(p.t_ns)
+        o = self.core.published
         js = self.msg_js
-        js.header.stamp.sec, js.header.stamp.nanosec = sec, nsec
-        js.position = array.array('d', p.q.tolist())
-        js.velocity = array.array('d', p.qd.tolist())
-        js.effort = array.array('d', p.effort.tolist())
+        js.header.stamp.sec, js.header.stamp.nanosec = o.sec, o.nanosec
+        js.position = o.position
+        js.velocity = o.velocity
+        js.effort = o.effort
         # The JointState first: a lockstep controller starts on it while the
         # simulator publishes the rest (a force law pairs it with the wrench
         # of the same stamp, which follows at once).
         self.pub_js.publish(js)
-        f = self.sensor.measure(p.contact_force)
         w = self.msg_wrench
         w.header.stamp = js.header.stamp
-        w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = float(f[0]), float(f[1]), float(f[2])
+        w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = o.force
         self.pub_wrench.publish(w)
-        T = p.robot.fk(p.q)
         ps = self.msg_pose
         ps.header.stamp = js.header.stamp
-        ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = (
-            float(T[0, 3]), float(T[1, 3]), float(T[2, 3]))
-        qx, qy, qz, qw = quaternion(T)
-        o = ps.pose.orientation
-        o.x, o.y, o.z, o.w = qx, qy, qz, qw
+        ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = o.ee_position
+        q = ps.pose.orientation
+        q.x, q.y, q.z, q.w = o.ee_orientation
         self.pub_pose.publish(ps)
         self.msg_clock.clock = js.header.stamp
         self.pub_clock.publish(self.msg_clock)
 
     # -- stepping --------------------------------------------------------
-    def _step(self, u: np.ndarray) -> None:
-        try:
-            self.plant.step(u)
-        except PlantDiverged as e:
+    def _step(self, u) -> None:
+        why = self.core.step(u)
+        if why is not None:
             self.diverged = True
-            self.log.error(f'integration diverged, stepping stopped (last finite state kept): {e}')
+            self.log.error(f'integration diverged, stepping stopped (last finite state kept): {why}')
         self.fresh = False
 
     def run(self, executor) -> None:
@@ -456,25 +441,6 @@ class SimulatorNode:
 
     def destroy_node(self) -> None:
         self.node.destroy_node()
-
-
-def quaternion(T: np.ndarray) -> tuple[float, float, float, float]:
-    """(x, y, z, w) of the rotation block of T (Shepperd's method)."""
-    r = T[:3, :3]
-    tr = r[0, 0] + r[1, 1] + r[2, 2]
-    if tr > 0.0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        w, x, y, z = 0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s
-    elif r[0, 0] > r[1, 1] and r[0, 0] > r[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2])
-        w, x, y, z = (r[2, 1] - r[1, 2]) / s, 0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s
-    elif r[1, 1] > r[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2])
-        w, x, y, z = (r[0, 2] - r[2, 0]) / s, (r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s
-    else:
-        s = 2.0 * math.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1])
-        w, x, y, z = (r[1, 0] - r[0, 1]) / s, (r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s
-    return float(x), float(y), float(z), float(w)
 
 
 def _help() -> str:

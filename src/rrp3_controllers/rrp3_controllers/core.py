@@ -1,0 +1,210 @@
+"""What the controller computes per JointState, without rclpy: the stepping core.
+
+The controller node (node.py) and the in-process fast run (rrp3_sim.fast)
+both drive a :class:`ControllerCore`: it builds the Measurement from a joint
+state, starts or restarts the reference trajectory, pairs a force law's state
+with the wrench of the same stamp, calls the law, and returns the contents of
+the command and of the ControllerState as an :class:`Answer`. The node only
+turns messages into these calls and Answers into messages, so a fast run and
+a ROS run compute the same floats by construction.
+"""
+from __future__ import annotations
+
+import array
+import math
+from collections import OrderedDict
+from typing import Callable, NamedTuple, Optional
+
+import numpy as np
+
+from rrp3_description import interfaces as itf
+
+from . import validation as v
+from .laws import JOINT, TASK, Measurement
+from .trajectory import point_to_point
+
+#: The parameter that holds the target, by the space of the law's reference.
+TARGET = {JOINT: 'q_desired', TASK: 'x_desired'}
+#: Wrenches kept for pairing with the joint state of the same stamp.
+WRENCH_BUFFER = 64
+
+SPACE_JOINT, SPACE_TASK = 0, 1      #: rrp3_msgs/ControllerState.SPACE_*
+
+
+class Answer(NamedTuple):
+    """The answer to one joint state: the command and the ControllerState contents."""
+
+    sec: int                  #: stamp of the answered state
+    nanosec: int
+    tag: str                  #: lockstep tag of the command (layout.dim[0].label)
+    effort: array.array       #: N m | N per joint: the command's data and the state's effort
+    controller: str
+    space: int                #: SPACE_JOINT or SPACE_TASK
+    frame_id: str             #: '' (joint space) or base_link
+    reference: array.array
+    measurement: array.array
+    error: array.array
+    force_desired: Optional[tuple]    #: N, base frame, sensor convention; None: no force law
+    force_measured: Optional[tuple]
+
+
+def law_settings(law_cls, robot, p: dict) -> dict:
+    """The controller's settings from a full parameter set (raises ParameterValueError)."""
+    law = law_cls(robot, **{k: p[k] for k in law_cls.parameters})
+    target = v.vector(TARGET[law_cls.space], p[TARGET[law_cls.space]], len(robot.joint_names))
+    return {
+        'law': law,
+        'target': target,
+        'warning': law.check_target(target),
+        'trajectory_duration': v.scalar('trajectory_duration', p['trajectory_duration'],
+                                        minimum=0.0),
+    }
+
+
+def _ignore(key: str, text: str, level: str) -> None:
+    pass
+
+
+class ControllerCore:
+    """One law between joint states (and wrenches) and answers; no rclpy.
+
+    ``say(key, text, level)`` receives what the driver should log (a node
+    throttles it by key); ``reject(what, why)`` each refused input.
+    """
+
+    def __init__(self, robot, settings: dict,
+                 say: Callable[[str, str, str], None] = _ignore,
+                 reject: Optional[Callable[[str, str], None]] = None) -> None:
+        self.robot = robot
+        self.n = len(robot.joint_names)
+        self.settings = settings
+        self.law = settings['law']
+        self.restart_trajectory = True     # the first state starts the move to the target
+        self.wrenches: OrderedDict[int, np.ndarray] = OrderedDict()
+        self.synced = False                # wrench stamps equal joint-state stamps (simulation)
+        self.pending = None                # a joint state waiting for the wrench of its stamp
+        self._names: Optional[list] = None
+        self._index: Optional[list[int]] = None
+        self.answered = 0
+        self._say = say
+        self._reject = reject or (lambda what, why: say('reject-' + what, f'rejected {what}: {why}',
+                                                        'warning'))
+
+    # -- parameters and references ----------------------------------------
+    def apply(self, settings: dict) -> None:
+        """Accepted new parameters: the new law keeps the reference and the
+        integrators; the next state starts a move to the new target."""
+        old = self.law
+        self.settings = settings
+        self.law = settings['law']
+        self.law.set_reference(old.reference)
+        self.law.take_state(old)
+        self.restart_trajectory = True
+
+    def set_reference(self, reference) -> None:
+        """A reference from a topic replaces the move to the parameters' target."""
+        self.law.set_reference(reference)
+        self.restart_trajectory = False
+
+    # -- measurements -----------------------------------------------------
+    def wrench(self, sec: int, nanosec: int, force) -> Optional[Answer]:
+        """A wrench [N, base frame]; the answer to a state that waited for it, if any."""
+        force = np.array(force, dtype=float)
+        if not np.all(np.isfinite(force)):
+            self._reject('wrench', f'non-finite force {force.tolist()}')
+            return None
+        stamp = itf.stamp_to_ns(sec, nanosec)
+        self.wrenches[stamp] = force
+        while len(self.wrenches) > WRENCH_BUFFER:
+            self.wrenches.popitem(last=False)
+        if self.pending is not None:
+            pending_stamp, state = self.pending
+            if pending_stamp == stamp:
+                self.synced = True          # the simulator stamps both alike
+            elif self.synced:
+                return None                 # not this state's wrench: wait for that one
+            self.pending = None
+            return self._control(*state, force)
+        return None
+
+    def _force_for(self, stamp: int, state: tuple) -> Optional[np.ndarray]:
+        """The wrench of this step, or None when it must be waited for.
+
+        In simulation the wrench and the JointState of a step carry the same
+        stamp: the state waits for its own wrench (pending), which makes a
+        lockstep run deterministic whatever order the two arrive in. A real
+        sensor's stamps never equal the joint states': the latest wrench is used.
+        """
+        f = self.wrenches.get(stamp)
+        if f is not None:
+            self.synced = True
+            return f
+        if self.synced or not self.wrenches:
+            if not self.wrenches:
+                self._say('no-wrench', f'{self.law.name} waits for a force measurement on '
+                          f'{itf.WRENCH}; no command is sent until one arrives', 'info')
+            self.pending = (stamp, state)    # answered when its (or a first) wrench arrives
+            return None
+        return next(reversed(self.wrenches.values()))
+
+    def joint_state(self, sec: int, nanosec: int, names, position, velocity) -> Optional[Answer]:
+        """A joint state; its answer, or None (rejected, or waiting for its wrench)."""
+        state = (sec, nanosec, names, position, velocity)
+        force = None
+        if self.law.needs_force:
+            force = self._force_for(itf.stamp_to_ns(sec, nanosec), state)
+            if force is None:
+                return None
+        return self._control(*state, force)
+
+    def _joint_index(self, names) -> Optional[list[int]]:
+        if names != self._names:            # the joint order of incoming states, cached
+            self._names = list(names)
+            if not names:
+                self._index = list(range(self.n))
+            else:
+                try:
+                    self._index = [self._names.index(j) for j in self.robot.joint_names]
+                except ValueError:
+                    self._index = None
+        return self._index
+
+    def _control(self, sec, nanosec, names, position, velocity, force) -> Optional[Answer]:
+        idx = self._joint_index(names)
+        if idx is None:
+            self._reject('joint state', f'names {list(names)} lack some of '
+                         f'{list(self.robot.joint_names)}')
+            return None
+        if len(position) < max(idx) + 1 or len(velocity) < max(idx) + 1:
+            self._reject('joint state', f'needs position and velocity for {self.n} joints, got '
+                         f'{len(position)} positions, {len(velocity)} velocities')
+            return None
+        q = np.array([position[i] for i in idx])
+        qd = np.array([velocity[i] for i in idx])
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+            self._reject('joint state', f'non-finite q = {q.tolist()}, qd = {qd.tolist()}')
+            return None
+        t = sec + nanosec * 1e-9
+        law = self.law
+        if self.restart_trajectory:
+            s = self.settings
+            law.set_reference(point_to_point(law.coordinates(q), s['target'], t,
+                                             s['trajectory_duration']))
+            self.restart_trajectory = False
+        out = law.compute(Measurement(t, q, qd, force))
+        effort = array.array('d', np.asarray(out.effort, dtype=float).tolist())
+        if not all(map(math.isfinite, effort)):
+            self._say('nan', f'{law.name} produced a non-finite effort at t = {t:.4f} s '
+                      f'(q = {q.tolist()}); not sent', 'error')
+            return None
+        self.answered += 1
+        joint = law.space == JOINT
+        forced = out.force_desired is not None
+        return Answer(
+            sec, nanosec, itf.make_tag(itf.stamp_to_ns(sec, nanosec)), effort, law.name,
+            SPACE_JOINT if joint else SPACE_TASK, '' if joint else itf.BASE_FRAME,
+            array.array('d', np.asarray(out.reference, dtype=float).tolist()),
+            array.array('d', np.asarray(out.measurement, dtype=float).tolist()),
+            array.array('d', np.asarray(out.error, dtype=float).tolist()),
+            tuple(map(float, out.force_desired)) if forced else None,
+            tuple(map(float, out.force_measured)) if forced else None)

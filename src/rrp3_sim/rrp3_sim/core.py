@@ -1,0 +1,119 @@
+"""What the simulator computes per step, without rclpy: the stepping core.
+
+The simulator node and the in-process fast run (fast.py) both drive a
+:class:`SimulatorCore`: the plant, the F/T sensor, the safe effort, and the
+state it publishes after each step (:class:`Published`: the JointState, the
+sensor's force, the end-effector pose, the stamp). The node only turns a
+Published into messages, so the fast run and the ROS run publish the same
+floats by construction.
+
+The published state is computed once per step: a republished state (the
+lockstep start, the hold after a divergence) carries the same sensor reading
+and does not advance the sensor's noise or filter.
+"""
+from __future__ import annotations
+
+import array
+import math
+from typing import NamedTuple, Optional
+
+from rrp3_description import interfaces as itf
+
+from .plant import Plant, PlantDiverged
+from .sensor import ForceSensor
+
+
+class Published(NamedTuple):
+    """The simulator's outputs at one instant (one per step)."""
+
+    sec: int
+    nanosec: int
+    position: array.array         #: rad | m, joint order
+    velocity: array.array         #: rad/s | m/s
+    effort: array.array           #: N m | N applied over the step that ended here
+    force: tuple                  #: N, base frame: the sensor's reading (env. on the ee)
+    ee_position: tuple            #: m, base frame
+    ee_orientation: tuple         #: quaternion (x, y, z, w)
+
+
+def quaternion(T) -> tuple[float, float, float, float]:
+    """(x, y, z, w) of the rotation block of a 4x4 pose T (Shepperd's method)."""
+    r = T
+    tr = r[0][0] + r[1][1] + r[2][2]
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        w, x, y, z = 0.25 * s, (r[2][1] - r[1][2]) / s, (r[0][2] - r[2][0]) / s, (r[1][0] - r[0][1]) / s
+    elif r[0][0] > r[1][1] and r[0][0] > r[2][2]:
+        s = 2.0 * math.sqrt(1.0 + r[0][0] - r[1][1] - r[2][2])
+        w, x, y, z = (r[2][1] - r[1][2]) / s, 0.25 * s, (r[0][1] + r[1][0]) / s, (r[0][2] + r[2][0]) / s
+    elif r[1][1] > r[2][2]:
+        s = 2.0 * math.sqrt(1.0 + r[1][1] - r[0][0] - r[2][2])
+        w, x, y, z = (r[0][2] - r[2][0]) / s, (r[0][1] + r[1][0]) / s, 0.25 * s, (r[1][2] + r[2][1]) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + r[2][2] - r[0][0] - r[1][1])
+        w, x, y, z = (r[1][0] - r[0][1]) / s, (r[0][2] + r[2][0]) / s, (r[1][2] + r[2][1]) / s, 0.25 * s
+    return float(x), float(y), float(z), float(w)
+
+
+class SimulatorCore:
+    """The plant and the sensor of one simulator, stepped by a driver.
+
+    ``settings``: the simulator's validated parameters
+    (nodes.simulator.SimSettings); ``robot``: the robot description they name.
+    Raises PlantError for an invalid initial state.
+    """
+
+    def __init__(self, robot, settings) -> None:
+        self.robot0 = robot
+        self.settings = settings
+        self.plant = Plant(self._robot_for(settings), settings.step_ns, settings.integrator,
+                           settings.wall, settings.q0, settings.qd0)
+        self.sensor = self._sensor_for(settings)
+        self._fk = robot.kernel('fk')
+        self.diverged: Optional[str] = None      #: why stepping stopped, once it has
+        self.published = self._observe()
+
+    def _robot_for(self, s):
+        if s.friction_viscous is None:
+            return self.robot0
+        return self.robot0.with_friction(viscous=s.friction_viscous)
+
+    def _sensor_for(self, s) -> ForceSensor:
+        return ForceSensor(self.plant.h, s.noise_std, s.filter_cutoff, s.seed)
+
+    def apply(self, settings) -> None:
+        """Accepted runtime parameters: friction, wall and sensor."""
+        self.settings = settings
+        self.plant.robot = self._robot_for(settings)
+        self.plant.wall = settings.wall
+        self.sensor = self._sensor_for(settings)
+
+    def safe_effort(self) -> list:
+        """The effort applied without a valid command (settings.safe_effort)."""
+        s, p = self.settings, self.plant
+        if s.safe_effort == 'zero':
+            return [0.0] * len(p.q)
+        return (p.robot.gravity(p.q) - s.safe_damping * p.qd).tolist()
+
+    def step(self, u) -> Optional[str]:
+        """One step with the effort u held; None, or why the plant diverged
+        (it then keeps its last finite state and steps no more)."""
+        try:
+            self.plant.step(u)
+        except PlantDiverged as e:
+            self.diverged = str(e)
+            return self.diverged
+        self.published = self._observe()
+        return None
+
+    def _observe(self) -> Published:
+        p = self.plant
+        sec, nsec = itf.ns_to_stamp(p.t_ns)
+        q = p.q.tolist()
+        f = self.sensor.measure(p.contact_force)
+        T = self._fk(q)
+        rows = (T[0:4], T[4:8], T[8:12])
+        return Published(sec, nsec, array.array('d', q), array.array('d', p.qd.tolist()),
+                         array.array('d', p.effort.tolist()),
+                         (float(f[0]), float(f[1]), float(f[2])),
+                         (float(T[3]), float(T[7]), float(T[11])), quaternion(rows))

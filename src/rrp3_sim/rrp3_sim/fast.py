@@ -1,0 +1,302 @@
+"""The fast mode: a scenario in one process, the lockstep run without middleware.
+
+    experiment SCENARIO --fast [--out DIR]        (or rrp3_sim.fast.run)
+
+The simulator's stepping core (core.SimulatorCore) and the controller's
+(rrp3_controllers.core.ControllerCore) are driven in lockstep as the nodes
+drive them over DDS: the state of step k (JointState, then the wrench of the
+same stamp), the controller's answer to it, one step with that effort, and
+so on to the scenario's duration. The two cores are the code the nodes run,
+so the floats are the ROS run's by construction; the parity test compares
+the two bags message for message.
+
+Outputs as an experiment's: DIR/bag/ (rosbag2, written with the recorder's
+BagWriter, the same topics, messages and log times = sim stamps as the
+recorder writes in lockstep), params/, scenario.yaml, metrics.json and
+figures/ (the same analysis, from the recorded series in memory).
+
+A run whose plant diverges stops there: the bag and the metrics hold the
+states up to the last finite one and metrics['status'] is 'diverged' (with
+metrics['divergence'], the reason); otherwise 'ok'. A state the controller
+does not answer (a law's non-finite effort) gets the simulator's safe effort,
+as a lockstep simulator applies it after lockstep_timeout.
+"""
+from __future__ import annotations
+
+import json
+import shutil
+import time
+from pathlib import Path
+from typing import Callable, NamedTuple, Optional
+
+import numpy as np
+
+from rrp3_controllers.core import ControllerCore, law_settings
+from rrp3_controllers.laws import LAWS
+from rrp3_description import interfaces as itf
+from rrp3_description import load_robot
+
+from .analysis.report import analyze_series
+from .analysis.series import Series
+from .bag import SUITE_TOPICS, BagWriter
+from .cdr import Layout
+from .core import SimulatorCore
+from .scenario import Scenario, params_file
+
+#: Wall seconds between two progress lines.
+PROGRESS_S = 1.0
+#: The controller's topics: one message per answered state.
+ANSWER_TOPICS = (itf.EFFORT_COMMANDS, '/controller/state')
+
+
+class FastRunError(RuntimeError):
+    """The run could not start or write its outputs; the message says why."""
+
+
+def _say_nothing(text: str) -> None:
+    pass
+
+
+def _settings(scenario: Scenario):
+    """The simulator's and the controller's settings, as their nodes build them."""
+    from .nodes.simulator import build_settings
+    sim = build_settings({**scenario.simulator, 'end_time': scenario.duration})
+    law_cls = LAWS[scenario.law]
+    robot = load_robot()                 # the controller node's robot: the packaged one
+    return sim, robot, law_settings(law_cls, robot, scenario.controller)
+
+
+class Lockstep(NamedTuple):
+    """What a lockstep run published: states[k] is the simulator's Published
+    of step k, answers[k] the controller's Answer to it (None: not answered)."""
+
+    states: list
+    answers: list
+    diverged: Optional[str]          #: why the plant diverged, or None
+    joint_names: tuple               #: the JointState's names
+
+
+def simulate(scenario: Scenario, say: Callable[[str], None] = _say_nothing) -> Lockstep:
+    """Step the scenario in lockstep, as the nodes do, to its duration."""
+    sim_settings, ctl_robot, ctl_settings = _settings(scenario)
+    sim_robot = load_robot(sim_settings.robot_file or None)
+    sim = SimulatorCore(sim_robot, sim_settings)
+    notes: dict = {}
+
+    def note(key: str, text: str, level: str) -> None:
+        if key not in notes:             # once per kind, like the node's throttled log
+            notes[key] = text
+            say(f'controller: {text}')
+    ctl = ControllerCore(ctl_robot, ctl_settings, note)
+    if ctl_settings['warning']:
+        say(f'controller: {ctl_settings["warning"]}')
+    force = ctl.law.needs_force
+    end_ns = round(scenario.duration * 1e9)
+    names = list(sim_robot.joint_names)
+    states, answers = [], []
+    plant = sim.plant
+    t0 = last = time.monotonic()
+    while True:
+        o = sim.published
+        states.append(o)
+        a = None
+        if force:
+            a = ctl.wrench(o.sec, o.nanosec, o.force)
+        a = ctl.joint_state(o.sec, o.nanosec, names, o.position, o.velocity) if a is None else a
+        answers.append(a)
+        if plant.t_ns >= end_ns:
+            break
+        if sim.step(sim.safe_effort() if a is None else a.effort) is not None:
+            say(f'the plant diverged at t = {plant.t:.3f} s: {sim.diverged}')
+            break
+        if plant.k % 1000 == 0 and time.monotonic() - last >= PROGRESS_S:
+            last = time.monotonic()
+            say(f't = {plant.t:6.2f} / {scenario.duration:g} s sim ({last - t0:5.1f} s wall)')
+    return Lockstep(states, answers, sim.diverged, tuple(names))
+
+
+# ------------------------------------------------------------------ the bag
+def _stamps(items) -> tuple:
+    st = np.array([(s.sec, s.nanosec) for s in items], dtype=np.int64).reshape(-1, 2)
+    return st[:, 0], st[:, 1]
+
+
+def _encoded(run: Lockstep, topic: str) -> list:
+    """The CDR messages of one topic, in step order (answered steps only for
+    the controller's topics), as the nodes serialise them."""
+    states = run.states
+    if topic in ANSWER_TOPICS:
+        return _answer_messages(topic, [a for a in run.answers if a is not None])
+    sec, nsec = _stamps(states)
+    if topic == itf.JOINT_STATES:
+        lay = (Layout().header('').strings('name', run.joint_names)
+               .float64_sequence('position', 3).float64_sequence('velocity', 3)
+               .float64_sequence('effort', 3))
+        return lay.encode({'stamp.sec': sec, 'stamp.nanosec': nsec,
+                           'position': [s.position for s in states],
+                           'velocity': [s.velocity for s in states],
+                           'effort': [s.effort for s in states]})
+    if topic == itf.WRENCH:
+        lay = Layout().header(itf.BASE_FRAME).float64('force', 3).float64('torque', 3)
+        return lay.encode({'stamp.sec': sec, 'stamp.nanosec': nsec,
+                           'force': [s.force for s in states],
+                           'torque': np.zeros((len(states), 3))})
+    if topic == itf.EE_POSE:
+        lay = Layout().header(itf.BASE_FRAME).float64('position', 3).float64('orientation', 4)
+        return lay.encode({'stamp.sec': sec, 'stamp.nanosec': nsec,
+                           'position': [s.ee_position for s in states],
+                           'orientation': [s.ee_orientation for s in states]})
+    if topic == itf.CLOCK:
+        return Layout().time('clock').encode({'clock.sec': sec, 'clock.nanosec': nsec})
+    raise FastRunError(f'{topic}: not a topic of the suite')
+
+
+def _answer_messages(topic: str, got: list) -> list:
+    if not got:
+        return []
+    if topic == itf.EFFORT_COMMANDS:
+        # The tag's length changes with the digits of the seconds: one layout per length.
+        raws: list = [None] * len(got)
+        by_len: dict = {}
+        for j, a in enumerate(got):
+            by_len.setdefault(len(a.tag), []).append(j)
+        for length, idx in by_len.items():
+            lay = (Layout().uint32('layout.dim.count', 1).string_of_length('label', length)
+                   .uint32('size', 3).uint32('stride', 3).uint32('data_offset', 0)
+                   .float64_sequence('data', 3))
+            enc = lay.encode({'label': [got[j].tag.encode() for j in idx],
+                              'data': [got[j].effort for j in idx]})
+            for j, r in zip(idx, enc):
+                raws[j] = r
+        return raws
+    a0 = got[0]
+    forced = a0.force_desired is not None
+    zeros = np.zeros((len(got), 3))
+    sec, nsec = _stamps(got)
+    lay = (Layout().header(a0.frame_id).string('controller', a0.controller)
+           .uint8('space', a0.space).float64_sequence('reference', 3)
+           .float64_sequence('measurement', 3).float64_sequence('error', 3)
+           .float64_sequence('effort', 3).uint8('force_valid', int(forced))
+           .float64('force_desired', 3).float64('force_measured', 3))
+    return lay.encode({
+        'stamp.sec': sec, 'stamp.nanosec': nsec,
+        'reference': [a.reference for a in got], 'measurement': [a.measurement for a in got],
+        'error': [a.error for a in got], 'effort': [a.effort for a in got],
+        'force_desired': [a.force_desired for a in got] if forced else zeros,
+        'force_measured': [a.force_measured for a in got] if forced else zeros})
+
+
+def _topic_order(topics) -> list:
+    return sorted(topics, key=lambda t: t == itf.JOINT_STATES)    # the recorder's order
+
+
+def record_bag(path: Path, run: Lockstep, topics) -> dict:
+    """The run's bag, as the recorder writes it in lockstep (log time = the
+    sim stamp), through the recorder's BagWriter; the count per topic."""
+    order = _topic_order(topics)
+    raws = {t: iter(_encoded(run, t)) for t in order}
+    state_topics = [t for t in order if t not in ANSWER_TOPICS]
+    answer_topics = [t for t in order if t in ANSWER_TOPICS]
+    bag = BagWriter(path, 'mcap')
+    try:
+        for t in order:
+            bag.add_topic(t, SUITE_TOPICS[t])
+        write = bag.write
+        for s, a in zip(run.states, run.answers):      # log-time order, step by step
+            t_ns = s.sec * 1_000_000_000 + s.nanosec
+            for t in state_topics:
+                write(t, t_ns, next(raws[t]))
+            if a is not None:
+                for t in answer_topics:
+                    write(t, t_ns, next(raws[t]))
+    finally:
+        bag.close()
+    return dict(bag.written)
+
+
+# ------------------------------------------------------------- the analysis
+def series(run: Lockstep, topics) -> tuple:
+    """(joint states, controller state, wrench) Series of the recorded topics, as
+    analysis.series reads them from a bag (None for a topic not recorded)."""
+    states, answers = run.states, run.answers
+    t = np.array([s.sec + s.nanosec * 1e-9 for s in states])
+    js = Series(t, {'q': np.array([s.position for s in states]),
+                    'qd': np.array([s.velocity for s in states]),
+                    'effort': np.array([s.effort for s in states])}) \
+        if itf.JOINT_STATES in topics else None
+    w = Series(t, {'force': np.array([s.force for s in states])}) if itf.WRENCH in topics else None
+    got = [a for a in answers if a is not None]
+    cs = None
+    if '/controller/state' in topics and got:
+        forced = np.array([a.force_desired is not None for a in got])
+        zero = (0.0, 0.0, 0.0)
+        cs = Series(np.array([a.sec + a.nanosec * 1e-9 for a in got]), {
+            'controller': got[0].controller, 'space': got[0].space,
+            'reference': np.array([a.reference for a in got]),
+            'measurement': np.array([a.measurement for a in got]),
+            'error': np.array([a.error for a in got]),
+            'effort': np.array([a.effort for a in got]),
+            'force_valid': forced,
+            'force_desired': np.array([a.force_desired or zero for a in got]),
+            'force_measured': np.array([a.force_measured or zero for a in got])})
+    return js, cs, w
+
+
+def _counts(run: Lockstep, topics) -> dict:
+    answered = sum(a is not None for a in run.answers)
+    return {t: answered if t in ANSWER_TOPICS else len(run.states) for t in _topic_order(topics)}
+
+
+# ------------------------------------------------------------------- a run
+def run(scenario: Scenario, out_dir, *, write_bag: bool = True, figures: bool = True,
+        overwrite: bool = False, say: Optional[Callable[[str], None]] = None) -> dict:
+    """Run a scenario (a loaded rrp3_sim.scenario.Scenario) in fast mode into out_dir.
+
+    Returns the metrics as written to out_dir/metrics.json, with
+    ``status``: 'ok', or 'diverged' (the plant diverged: ``divergence`` says
+    where and why; the outputs hold the run up to there), and ``run``: the
+    mode, the number of steps, the wall time of the stepping and the bag, and
+    steps/s. ``write_bag=False`` skips the bag, ``figures=False`` the PNGs
+    (the metrics are the same). Raises FastRunError when out_dir exists and
+    is not empty (unless overwrite), or when a recorded topic is not one of
+    the suite's (the fast run publishes only those).
+    """
+    say = say or _say_nothing
+    out = Path(out_dir)
+    unknown = [t for t in scenario.record if t not in SUITE_TOPICS]
+    if unknown:
+        raise FastRunError(f'{scenario.path}: record: {unknown} are not topics of the suite '
+                           f'({", ".join(SUITE_TOPICS)}); the fast mode publishes only those')
+    if out.exists() and any(out.iterdir()):
+        if not overwrite:
+            raise FastRunError(f'{out} exists and is not empty; refusing to overwrite it '
+                               '(use --overwrite or another --out)')
+        shutil.rmtree(out)
+    (out / 'params').mkdir(parents=True, exist_ok=True)
+    (out / 'params' / 'simulator.yaml').write_text(params_file(
+        {**scenario.simulator, 'end_time': scenario.duration}))
+    (out / 'params' / 'controller.yaml').write_text(params_file(scenario.controller))
+    (out / 'scenario.yaml').write_text(scenario.path.read_text())
+    say(f'{scenario.name}: {scenario.description or scenario.law} '
+        f'({scenario.duration:g} s, fast mode: one process, no middleware)')
+    t0 = time.perf_counter()
+    lockstep = simulate(scenario, say)
+    topics = tuple(scenario.record)
+    counts = record_bag(out / 'bag', lockstep, topics) if write_bag else _counts(lockstep, topics)
+    wall = time.perf_counter() - t0
+    steps = len(lockstep.states) - 1
+    diverged = lockstep.diverged
+    say(f'{steps} steps in {wall:.2f} s ({steps / wall:,.0f} steps/s), '
+        f'{sum(counts.values())} messages' + (f' -> {out / "bag"}' if write_bag else ''))
+    js, cs, w = series(lockstep, topics)
+    if js is None:
+        raise FastRunError(f'{scenario.path}: record: the analysis needs {itf.JOINT_STATES}')
+    m = analyze_series(js, cs, w, counts, out / 'figures' if figures else None, scenario,
+                       bag=str(out / 'bag') if write_bag else None)
+    m = {'scenario': scenario.name, 'description': scenario.description,
+         'status': 'ok' if diverged is None else 'diverged',
+         **({} if diverged is None else {'divergence': diverged}),
+         'run': {'mode': 'fast', 'steps': steps, 'wall_s': round(wall, 6),
+                 'steps_per_s': round(steps / wall, 1) if wall > 0 else None}, **m}
+    (out / 'metrics.json').write_text(json.dumps(m, indent=2))
+    return m

@@ -1,0 +1,166 @@
+"""The fast mode in one process: its CDR, its outputs, divergence, bad input.
+
+Its bag against the ROS run's is test/integration/test_parity.py.
+"""
+import json
+import subprocess
+
+import numpy as np
+import pytest
+import yaml
+
+from rrp3_sim import fast
+from rrp3_sim.analysis.report import analyze_bag
+from rrp3_sim.bag import SUITE_TOPICS, cdr_length, read_bag, typestore
+from rrp3_sim.processes import executable
+from rrp3_sim.scenario import load_scenario, shipped_scenarios
+
+
+def _scenario(tmp_path, stem, **changes):
+    """A shipped scenario with top-level keys and simulator/controller keys changed."""
+    doc = yaml.safe_load(next(p for p in shipped_scenarios() if p.stem == stem).read_text())
+    for k, v in changes.items():
+        if k in ('simulator', 'controller'):
+            doc.setdefault(k, {}).update(v)
+        else:
+            doc[k] = v
+    p = tmp_path / f'{stem}.yaml'
+    p.write_text(yaml.safe_dump(doc))
+    return load_scenario(p)
+
+
+def _rclpy_message(topic, i, run):
+    """The message a node would publish for step i of run, built with rclpy."""
+    from geometry_msgs.msg import PoseStamped, WrenchStamped
+    from rosgraph_msgs.msg import Clock
+    from rrp3_msgs.msg import ControllerState
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+    s, a = run.states[i], run.answers[i]
+    if topic == '/joint_states':
+        m = JointState(name=list(run.joint_names), position=s.position, velocity=s.velocity,
+                       effort=s.effort)
+    elif topic == '/ft_sensor/wrench':
+        m = WrenchStamped()
+        m.header.frame_id = 'base_link'
+        m.wrench.force.x, m.wrench.force.y, m.wrench.force.z = s.force
+    elif topic == '/ee_pose':
+        m = PoseStamped()
+        m.header.frame_id = 'base_link'
+        p, o = m.pose.position, m.pose.orientation
+        p.x, p.y, p.z = s.ee_position
+        o.x, o.y, o.z, o.w = s.ee_orientation
+    elif topic == '/clock':
+        m = Clock()
+        m.clock.sec, m.clock.nanosec = s.sec, s.nanosec
+        return m
+    elif topic == '/effort_controller/commands':
+        m = Float64MultiArray(data=a.effort)
+        m.layout.dim = [MultiArrayDimension(label=a.tag, size=3, stride=3)]
+        return m
+    else:
+        m = ControllerState(controller=a.controller, space=a.space, reference=a.reference,
+                            measurement=a.measurement, error=a.error, effort=a.effort,
+                            force_valid=a.force_desired is not None)
+        m.header.frame_id = a.frame_id
+        if a.force_desired is not None:
+            (m.force_desired.x, m.force_desired.y, m.force_desired.z) = a.force_desired
+            (m.force_measured.x, m.force_measured.y, m.force_measured.z) = a.force_measured
+    m.header.stamp.sec, m.header.stamp.nanosec = s.sec, s.nanosec
+    return m
+
+
+def test_cdr_equals_rclpy_serialisation(tmp_path):
+    """Each topic's fast-mode CDR decodes to what rclpy's own serialisation of
+    the same message decodes to, with the same length (padding aside)."""
+    from rclpy.serialization import serialize_message
+    sc = _scenario(tmp_path, '09_force_inner_position_pi', duration=0.2)
+    run = fast.simulate(sc)
+    ts = typestore()
+    for topic, typename in SUITE_TOPICS.items():
+        ours = fast._encoded(run, topic)
+        assert len(ours) == len(run.states)
+        for i in (0, 150, len(ours) - 1):
+            theirs = serialize_message(_rclpy_message(topic, i, run))
+            assert len(ours[i]) == cdr_length(typename, theirs), topic
+            a, b = ts.deserialize_cdr(ours[i], typename), ts.deserialize_cdr(
+                theirs[:cdr_length(typename, theirs)], typename)
+            assert repr(a) == repr(b), topic
+
+
+def test_run_writes_the_outputs_and_its_metrics_are_the_bags(tmp_path):
+    sc = _scenario(tmp_path, '11_parallel_force_position', duration=0.5)
+    out = tmp_path / 'run'
+    m = fast.run(sc, out)
+    assert m['status'] == 'ok' and m['run']['steps'] == 500
+    assert json.loads((out / 'metrics.json').read_text()) == m
+    assert sorted(p.name for p in (out / 'figures').iterdir()) == sorted(m['figures'])
+    assert {'joints.png', 'force.png'} <= set(m['figures'])
+    assert (out / 'params' / 'controller.yaml').exists() and (out / 'scenario.yaml').exists()
+    bag = read_bag(out / 'bag')
+    assert {t: len(v) for t, v in bag.topics.items()} == m['messages'] == {
+        t: 501 for t in SUITE_TOPICS}
+    js = bag.topics['/joint_states']
+    assert [t for t, _ in js] == [k * 1_000_000 for k in range(501)]
+    assert bag.topics['/effort_controller/commands'][7][0] == 7_000_000     # tag stamp
+    # The metrics from the series in memory are those of the bag read back.
+    again = analyze_bag(out / 'bag', tmp_path / 'figs', sc)
+    assert {k: m[k] for k in again} == again
+    # Contact happened, and the law saw the sensor's force of each state.
+    f = np.array([[w.wrench.force.x, w.wrench.force.y, w.wrench.force.z]
+                  for _, w in bag.topics['/ft_sensor/wrench']])
+    fm = np.array([[s.force_measured.x, s.force_measured.y, s.force_measured.z]
+                   for _, s in bag.topics['/controller/state']])
+    assert np.abs(f).max() > 1.0 and np.array_equal(f, fm)
+
+
+def test_without_bag_and_figures_the_metrics_are_the_same(tmp_path):
+    sc = _scenario(tmp_path, '04_operational_inverse_dynamics', duration=0.4)
+    full = fast.run(sc, tmp_path / 'a')
+    bare = fast.run(sc, tmp_path / 'b', write_bag=False, figures=False)
+    assert not (tmp_path / 'b' / 'bag').exists() and not (tmp_path / 'b' / 'figures').exists()
+    assert bare['bag'] is None and bare['figures'] == []
+    skip = {'bag', 'figures', 'run'}
+    assert {k: v for k, v in bare.items() if k not in skip} == \
+        {k: v for k, v in full.items() if k not in skip}
+
+
+def test_a_recorded_subset_is_all_the_bag_holds(tmp_path):
+    sc = _scenario(tmp_path, '01_joint_pd_gravity', duration=0.1,
+                   record=['/joint_states', '/controller/state'])
+    m = fast.run(sc, tmp_path / 'r', figures=False)
+    assert m['messages'] == {'/controller/state': 101, '/joint_states': 101}
+    assert set(read_bag(tmp_path / 'r' / 'bag').topics) == {'/joint_states', '/controller/state'}
+
+
+def test_a_diverging_plant_is_a_status_not_a_crash(tmp_path):
+    # A start so fast that the centrifugal terms (~ qd^2) overflow within a few steps.
+    sc = _scenario(tmp_path, '09_force_inner_position_pi', duration=1.0,
+                   simulator={'initial_velocities': [0.0, 0.0, 1.0e20]})
+    m = fast.run(sc, tmp_path / 'd', figures=False)
+    assert m['status'] == 'diverged', m
+    assert 'non-finite state after step' in m['divergence']
+    steps = m['run']['steps']
+    assert 0 < steps < 1000
+    bag = read_bag(tmp_path / 'd' / 'bag')
+    q = np.array([s.position for _, s in bag.topics['/joint_states']])
+    assert len(q) == steps + 1 and np.all(np.isfinite(q))
+    assert json.loads((tmp_path / 'd' / 'metrics.json').read_text())['status'] == 'diverged'
+
+
+def test_cli_fast(tmp_path):
+    sc = _scenario(tmp_path, '03_operational_pd_gravity', duration=0.2)
+    out = tmp_path / 'cli'
+    r = subprocess.run([executable('experiment'), str(sc.path), '--fast', '--out', str(out)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert 'fast mode' in r.stdout and '200 steps in' in r.stdout and 'status ok' in r.stdout
+    assert json.loads((out / 'metrics.json').read_text())['status'] == 'ok'
+    # Again into the same directory: refused, with the reason, exit status 2.
+    r = subprocess.run([executable('experiment'), str(sc.path), '--fast', '--out', str(out)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and 'exists and is not empty' in r.stderr, r.stderr
+    bad = _scenario(tmp_path, '03_operational_pd_gravity', duration=0.2, record=['/rosout'])
+    r = subprocess.run([executable('experiment'), str(bad.path), '--fast', '--out',
+                        str(tmp_path / 'bad')], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "record: ['/rosout'] are not topics of the suite" in r.stderr
