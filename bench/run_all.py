@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
-"""Run the three benchmarks in sequence (what `make bench` calls).
+"""Run the four benchmarks in sequence (what `make bench` calls).
 
     .venv/bin/python bench/run_all.py [--quick] [--no-profile]
 
 Each script runs in its own interpreter (a crash in one does not stop the
 others) with its output streamed as it comes; at the end, every PASS/MISS line
-again, and the wall time of each script. Exit status: 0 when all three ran
+again, and the wall time of each script. Exit status: 0 when all four ran
 (targets missed or not: they are measurements, not tests), 1 when one failed.
 """
 from __future__ import annotations
@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-SCRIPTS = ('bench_model.py', 'bench_loop.py', 'bench_recording.py')
+SCRIPTS = ('bench_model.py', 'bench_loop.py', 'bench_recording.py', 'bench_fast.py')
 
 
 def main() -> int:
@@ -31,7 +31,7 @@ def main() -> int:
     t_all = time.perf_counter()
     for name in SCRIPTS:
         argv = [sys.executable, str(HERE / name)] + extra
-        if args.no_profile and name != 'bench_recording.py':
+        if args.no_profile and name not in ('bench_recording.py', 'bench_fast.py'):
             argv.append('--no-profile')
         t0 = time.perf_counter()
         proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,

@@ -179,11 +179,13 @@ class ControllerCore:
             self._reject('joint state', f'needs position and velocity for {self.n} joints, got '
                          f'{len(position)} positions, {len(velocity)} velocities')
             return None
-        q = np.array([position[i] for i in idx])
-        qd = np.array([velocity[i] for i in idx])
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-            self._reject('joint state', f'non-finite q = {q.tolist()}, qd = {qd.tolist()}')
+        # Float checks and as few numpy calls as possible: this runs once per step.
+        qs = [float(position[i]) for i in idx]
+        qds = [float(velocity[i]) for i in idx]
+        if not all(map(math.isfinite, qs + qds)):
+            self._reject('joint state', f'non-finite q = {qs}, qd = {qds}')
             return None
+        q, qd = np.array(qs), np.array(qds)
         t = sec + nanosec * 1e-9
         law = self.law
         if self.restart_trajectory:
@@ -192,7 +194,7 @@ class ControllerCore:
                                              s['trajectory_duration']))
             self.restart_trajectory = False
         out = law.compute(Measurement(t, q, qd, force))
-        effort = array.array('d', np.asarray(out.effort, dtype=float).tolist())
+        effort = array.array('d', out.effort.tolist())
         if not all(map(math.isfinite, effort)):
             self._say('nan', f'{law.name} produced a non-finite effort at t = {t:.4f} s '
                       f'(q = {q.tolist()}); not sent', 'error')
@@ -203,8 +205,8 @@ class ControllerCore:
         return Answer(
             sec, nanosec, itf.make_tag(itf.stamp_to_ns(sec, nanosec)), effort, law.name,
             SPACE_JOINT if joint else SPACE_TASK, '' if joint else itf.BASE_FRAME,
-            array.array('d', np.asarray(out.reference, dtype=float).tolist()),
-            array.array('d', np.asarray(out.measurement, dtype=float).tolist()),
-            array.array('d', np.asarray(out.error, dtype=float).tolist()),
+            array.array('d', out.reference.tolist()),
+            array.array('d', out.measurement.tolist()),
+            array.array('d', out.error.tolist()),
             tuple(map(float, out.force_desired)) if forced else None,
             tuple(map(float, out.force_measured)) if forced else None)

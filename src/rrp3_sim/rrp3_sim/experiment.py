@@ -18,16 +18,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
 import time
 from datetime import datetime
 from pathlib import Path
 
 from .background import BackgroundNode
-from .processes import ProcessGroup, executable, isolated_env
 from .fast import FastRunError
-from .scenario import Scenario, ScenarioError, load_scenario, params_file
+from .processes import ProcessGroup, executable, isolated_env
+from .scenario import Scenario, ScenarioError, empty_output_dir, load_scenario, params_file
 
 CONNECT_TIMEOUT_S = 60.0
 
@@ -62,12 +61,7 @@ def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool =
         quiet: bool = False) -> dict:
     """Run one scenario into out; returns the recorder's stats (and the metrics)."""
     say = (lambda m: None) if quiet else _say
-    out = Path(out)
-    if out.exists() and any(out.iterdir()):
-        if not overwrite:
-            raise ExperimentError(f'{out} exists and is not empty; refusing to overwrite it '
-                                  '(use --overwrite or another --out)')
-        shutil.rmtree(out)
+    out = empty_output_dir(out, overwrite, ExperimentError)
     (out / 'params').mkdir(parents=True, exist_ok=True)
     sim_params = {**scenario.simulator, 'end_time': scenario.duration, 'min_subscribers': 2}
     files = {

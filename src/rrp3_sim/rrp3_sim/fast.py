@@ -24,7 +24,6 @@ as a lockstep simulator applies it after lockstep_timeout.
 from __future__ import annotations
 
 import json
-import shutil
 import time
 from pathlib import Path
 from typing import Callable, NamedTuple, Optional
@@ -41,7 +40,7 @@ from .analysis.series import Series
 from .bag import SUITE_TOPICS, BagWriter
 from .cdr import Layout
 from .core import SimulatorCore
-from .scenario import Scenario, params_file
+from .scenario import Scenario, empty_output_dir, params_file
 
 #: Wall seconds between two progress lines.
 PROGRESS_S = 1.0
@@ -74,6 +73,7 @@ class Lockstep(NamedTuple):
     answers: list
     diverged: Optional[str]          #: why the plant diverged, or None
     joint_names: tuple               #: the JointState's names
+    stepping_s: float                #: wall time of the stepping (set-up excluded)
 
 
 def simulate(scenario: Scenario, say: Callable[[str], None] = _say_nothing) -> Lockstep:
@@ -96,6 +96,7 @@ def simulate(scenario: Scenario, say: Callable[[str], None] = _say_nothing) -> L
     states, answers = [], []
     plant = sim.plant
     t0 = last = time.monotonic()
+    start = time.perf_counter()
     while True:
         o = sim.published
         states.append(o)
@@ -112,7 +113,7 @@ def simulate(scenario: Scenario, say: Callable[[str], None] = _say_nothing) -> L
         if plant.k % 1000 == 0 and time.monotonic() - last >= PROGRESS_S:
             last = time.monotonic()
             say(f't = {plant.t:6.2f} / {scenario.duration:g} s sim ({last - t0:5.1f} s wall)')
-    return Lockstep(states, answers, sim.diverged, tuple(names))
+    return Lockstep(states, answers, sim.diverged, tuple(names), time.perf_counter() - start)
 
 
 # ------------------------------------------------------------------ the bag
@@ -255,23 +256,18 @@ def run(scenario: Scenario, out_dir, *, write_bag: bool = True, figures: bool = 
     Returns the metrics as written to out_dir/metrics.json, with
     ``status``: 'ok', or 'diverged' (the plant diverged: ``divergence`` says
     where and why; the outputs hold the run up to there), and ``run``: the
-    mode, the number of steps, the wall time of the stepping and the bag, and
-    steps/s. ``write_bag=False`` skips the bag, ``figures=False`` the PNGs
+    mode, the number of steps, the set-up time (building the plant and the
+    law), the wall time of the stepping and the bag, and steps/s over it. ``write_bag=False`` skips the bag, ``figures=False`` the PNGs
     (the metrics are the same). Raises FastRunError when out_dir exists and
     is not empty (unless overwrite), or when a recorded topic is not one of
     the suite's (the fast run publishes only those).
     """
     say = say or _say_nothing
-    out = Path(out_dir)
     unknown = [t for t in scenario.record if t not in SUITE_TOPICS]
     if unknown:
         raise FastRunError(f'{scenario.path}: record: {unknown} are not topics of the suite '
                            f'({", ".join(SUITE_TOPICS)}); the fast mode publishes only those')
-    if out.exists() and any(out.iterdir()):
-        if not overwrite:
-            raise FastRunError(f'{out} exists and is not empty; refusing to overwrite it '
-                               '(use --overwrite or another --out)')
-        shutil.rmtree(out)
+    out = empty_output_dir(out_dir, overwrite, FastRunError)
     (out / 'params').mkdir(parents=True, exist_ok=True)
     (out / 'params' / 'simulator.yaml').write_text(params_file(
         {**scenario.simulator, 'end_time': scenario.duration}))
@@ -281,12 +277,14 @@ def run(scenario: Scenario, out_dir, *, write_bag: bool = True, figures: bool = 
         f'({scenario.duration:g} s, fast mode: one process, no middleware)')
     t0 = time.perf_counter()
     lockstep = simulate(scenario, say)
+    setup = time.perf_counter() - t0 - lockstep.stepping_s
     topics = tuple(scenario.record)
+    t1 = time.perf_counter()
     counts = record_bag(out / 'bag', lockstep, topics) if write_bag else _counts(lockstep, topics)
-    wall = time.perf_counter() - t0
+    wall = lockstep.stepping_s + time.perf_counter() - t1       # stepping + recording
     steps = len(lockstep.states) - 1
     diverged = lockstep.diverged
-    say(f'{steps} steps in {wall:.2f} s ({steps / wall:,.0f} steps/s), '
+    say(f'{steps} steps in {wall:.2f} s ({steps / wall:,.0f} steps/s, set-up {setup:.2f} s), '
         f'{sum(counts.values())} messages' + (f' -> {out / "bag"}' if write_bag else ''))
     js, cs, w = series(lockstep, topics)
     if js is None:
@@ -296,7 +294,8 @@ def run(scenario: Scenario, out_dir, *, write_bag: bool = True, figures: bool = 
     m = {'scenario': scenario.name, 'description': scenario.description,
          'status': 'ok' if diverged is None else 'diverged',
          **({} if diverged is None else {'divergence': diverged}),
-         'run': {'mode': 'fast', 'steps': steps, 'wall_s': round(wall, 6),
+         'run': {'mode': 'fast', 'steps': steps, 'setup_s': round(setup, 6),
+                 'wall_s': round(wall, 6),
                  'steps_per_s': round(steps / wall, 1) if wall > 0 else None}, **m}
     (out / 'metrics.json').write_text(json.dumps(m, indent=2))
     return m

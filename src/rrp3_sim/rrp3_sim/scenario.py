@@ -145,6 +145,20 @@ def load_scenario(path) -> Scenario:
         record=tuple(record))
 
 
+def empty_output_dir(out: Path, overwrite: bool, error: type = ScenarioError) -> Path:
+    """out as an empty directory for a run's outputs: an existing one that is
+    not empty is refused with `error` (cleared with overwrite)."""
+    out = Path(out)
+    if out.exists() and any(out.iterdir()):
+        if not overwrite:
+            raise error(f'{out} exists and is not empty; refusing to overwrite it '
+                        '(use --overwrite or another --out)')
+        import shutil
+        shutil.rmtree(out)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
 def params_file(node_params: dict) -> str:
     """A ROS 2 params file (``/**: ros__parameters:``) of dotted parameters."""
     tree: dict = {}

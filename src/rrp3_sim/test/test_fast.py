@@ -6,7 +6,6 @@ import json
 import subprocess
 
 import numpy as np
-import pytest
 import yaml
 
 from rrp3_sim import fast

@@ -8,8 +8,9 @@ import numpy as np
 from rrp3_description import RepresentationSingularityError
 
 from .. import validation as v
+from ..trajectory import components
 from .base import LawOutput, Measurement
-from .task import TaskSpaceLaw, clip_effort, diagonal_gains, position_jacobian
+from .task import TaskSpaceLaw, diagonal_gains, mat_mat, mat_vec
 
 MODES = ('passive', 'active')
 IDENTITY = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
@@ -80,6 +81,8 @@ class Compliance(TaskSpaceLaw):
         self.mode = v.choice('compliance_mode', compliance_mode, MODES)
         self.R_d = v.rotation('orientation_desired', orientation_desired)
         self.R_dT = self.R_d.T.copy()
+        self._kp, self._kd = self.kp.tolist(), self.kd.tolist()
+        self._R_dT = self.R_dT.reshape(-1).tolist()
 
     def stiffness(self) -> np.ndarray:
         """The base-frame stiffness matrix of the law [N/m] (3x3)."""
@@ -87,13 +90,12 @@ class Compliance(TaskSpaceLaw):
         return self.R_d @ K @ self.R_dT if self.mode == 'active' else K
 
     def compute(self, m: Measurement) -> LawOutput:
-        x_d = self.reference(m.t)[0]
-        x, J = position_jacobian(self.robot, m.q)
-        e = x_d - x
-        if self.mode == 'active':
-            J_ad = self.R_dT @ J
-            e_d = self.R_dT @ e
-            u = self.robot.gravity(m.q) + J_ad.T @ (self.kp * e_d - self.kd * (J_ad @ m.qd))
+        x_d = components(self.reference, m.t)[0]
+        q, qd, x, J, _ = self._task_state(m)
+        e = [a - b for a, b in zip(x_d, x)]
+        if self.mode == 'active':      # J_Ad = R_d^T J_P, the error in the desired frame
+            u = self._pd_gravity(q, qd, mat_mat(self._R_dT, J), mat_vec(self._R_dT, e),
+                                 self._kp, self._kd)
         else:
-            u = self.robot.gravity(m.q) + J.T @ (self.kp * e - self.kd * (J @ m.qd))
-        return LawOutput(clip_effort(self.robot, u), x_d, x, e)
+            u = self._pd_gravity(q, qd, J, e, self._kp, self._kd)
+        return LawOutput(u, np.array(x_d), np.array(x), np.array(e))

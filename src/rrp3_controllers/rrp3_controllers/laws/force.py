@@ -32,8 +32,9 @@ from typing import Optional
 import numpy as np
 
 from .. import validation as v
+from ..trajectory import components
 from .base import LawOutput, Measurement
-from .task import TaskSpaceLaw, clip_effort, diagonal_gains, robust_solve, task_kinematics
+from .task import TaskSpaceLaw, clip_effort, diagonal_gains, mat_t_vec, mat_vec, solve_components
 
 #: Anti-windup: each axis of the integral term K_I int (f_d - f_e) dt, a
 #: displacement of x_F, is clamped to +- this [m] (the prismatic stroke is 0.3 m).
@@ -55,39 +56,50 @@ class ForceLaw(TaskSpaceLaw):
         self.kf = diagonal_gains('kf', kf)
         self.md = v.vector('md', md, 3, positive=True)
         self.f_desired = v.vector('f_desired', f_desired, 3)
+        # The laws run on floats (see task.py).
+        self._kp, self._kd, self._kf = self.kp.tolist(), self.kd.tolist(), self.kf.tolist()
+        self._md, self._fd = self.md.tolist(), self.f_desired.tolist()
 
     def set_force_desired(self, f) -> None:
         """f_desired [N, base frame, the sensor's convention]; validated."""
         self.f_desired = v.vector('force reference', f, 3)
+        self._fd = self.f_desired.tolist()
 
     def _force(self, m: Measurement) -> np.ndarray:
         if m.force is None:
             raise ValueError(f'{self.name} needs a force measurement (Measurement.force)')
         return np.asarray(m.force, dtype=float)
 
-    def _inner(self, m: Measurement, J: np.ndarray, bias: np.ndarray, a: np.ndarray,
-               f: np.ndarray) -> np.ndarray:
-        """u = B y + n + J^T f_e with y = J^-1 (M_d^-1 a - J' q') (eqs. 9.50-9.51)."""
-        y = robust_solve(J, a / self.md - bias)
+    def _inner(self, q: list, qd: list, J: list, bias: list, a: list, f: list) -> np.ndarray:
+        """u = B y + n + J^T f_e with y = J^-1 (M_d^-1 a - J' q') (eqs. 9.50-9.51),
+        on floats (J: 9 numbers row-major, the others 3)."""
+        md = self._md
+        y = solve_components(J, [a[i] / md[i] - bias[i] for i in range(3)])
         # B y + n - J_P^T f = B y + n + J^T f_e: the same as
         # robot.inverse_dynamics(q, q', y, f_ext=f), without a second pass over the chain.
-        u = self.robot.inverse_dynamics(m.q, m.qd, y) - J.T @ f
-        return clip_effort(self.robot, u)
+        tau, jf = self._dynamics(q, qd, y), mat_t_vec(J, f)
+        return clip_effort(self.robot, [tau[i] - jf[i] for i in range(3)])
 
 
 class _Integrator:
     """x_I = K_I int (f_d - f_e) dt per axis, clamped to +- INTEGRAL_LIMIT [m]."""
 
     def __init__(self) -> None:
-        self.value = np.zeros(3)
+        self._x = [0.0, 0.0, 0.0]
         self.t: Optional[float] = None
 
-    def update(self, t: float, ki: np.ndarray, df: np.ndarray) -> np.ndarray:
+    @property
+    def value(self) -> np.ndarray:
+        return np.array(self._x)
+
+    def update(self, t: float, ki: list, df: list) -> list:
+        """The integral after the force error df [N] held since the last update; floats."""
         if self.t is not None and t > self.t:
             dt = min(t - self.t, MAX_DT)
-            self.value = np.clip(self.value + ki * df * dt, -INTEGRAL_LIMIT, INTEGRAL_LIMIT)
+            lim = INTEGRAL_LIMIT
+            self._x = [min(max(x + k * d * dt, -lim), lim) for x, k, d in zip(self._x, ki, df)]
         self.t = t
-        return self.value
+        return self._x
 
 
 class ForceInnerPosition(ForceLaw):
@@ -120,6 +132,7 @@ class ForceInnerPosition(ForceLaw):
                  reference=None) -> None:
         super().__init__(robot, kp, kd, kf, md, f_desired, x_desired, reference)
         self.ki = diagonal_gains('ki', ki)
+        self._ki = self.ki.tolist()
         self.integrator = _Integrator()
 
     def reset(self) -> None:
@@ -129,19 +142,23 @@ class ForceInnerPosition(ForceLaw):
         if type(old) is type(self):
             self.integrator = old.integrator
 
-    def _x_force(self, m: Measurement, f: np.ndarray) -> np.ndarray:
-        """C_F(s) (f_d - f_e) [m]."""
-        df = f - self.f_desired                      # = f_d - f_e (textbook)
-        return self.kf * df + self.integrator.update(m.t, self.ki, df)
+    def _x_force(self, t: float, f: list) -> list:
+        """C_F(s) (f_d - f_e) [m], f the measured force [N]."""
+        df = [a - b for a, b in zip(f, self._fd)]     # = f_d - f_e (textbook)
+        xi = self.integrator.update(t, self._ki, df)
+        return [k * d + x for k, d, x in zip(self._kf, df, xi)]
 
     def compute(self, m: Measurement) -> LawOutput:
         f = self._force(m)
-        x_d = self.reference(m.t)[0]
-        x, J, bias = task_kinematics(self.robot, m.q, m.qd)
-        x_F = x_d + self._x_force(m, f)
-        a = self.kp * (x_F - x) - self.kd * (J @ m.qd)
-        u = self._inner(m, J, bias, a, f)
-        return LawOutput(u, x_d, x, x_d - x, self.f_desired.copy(), f)
+        fl = f.tolist()
+        x_d = components(self.reference, m.t)[0]
+        q, qd, x, J, bias = self._task_state(m)
+        x_F = [a + b for a, b in zip(x_d, self._x_force(m.t, fl))]
+        v, kp, kd = mat_vec(J, qd), self._kp, self._kd
+        a = [kp[i] * (x_F[i] - x[i]) - kd[i] * v[i] for i in range(3)]
+        u = self._inner(q, qd, J, bias, a, fl)
+        return LawOutput(u, np.array(x_d), np.array(x), np.array([a - b for a, b in zip(x_d, x)]),
+                         self.f_desired.copy(), f)
 
 
 class ParallelForcePosition(ForceInnerPosition):
@@ -165,12 +182,14 @@ class ParallelForcePosition(ForceInnerPosition):
 
     def compute(self, m: Measurement) -> LawOutput:
         f = self._force(m)
-        x_d = self.reference(m.t)[0]
-        x, J, bias = task_kinematics(self.robot, m.q, m.qd)
-        e = x_d - x
-        a = self.kp * (e + self._x_force(m, f)) - self.kd * (J @ m.qd)
-        u = self._inner(m, J, bias, a, f)
-        return LawOutput(u, x_d, x, e, self.f_desired.copy(), f)
+        fl = f.tolist()
+        x_d = components(self.reference, m.t)[0]
+        q, qd, x, J, bias = self._task_state(m)
+        e = [a - b for a, b in zip(x_d, x)]
+        x_F, v, kp, kd = self._x_force(m.t, fl), mat_vec(J, qd), self._kp, self._kd
+        a = [kp[i] * (e[i] + x_F[i]) - kd[i] * v[i] for i in range(3)]
+        u = self._inner(q, qd, J, bias, a, fl)
+        return LawOutput(u, np.array(x_d), np.array(x), np.array(e), self.f_desired.copy(), f)
 
 
 class ForceInnerVelocity(ForceLaw):
@@ -210,16 +229,20 @@ class ForceInnerVelocity(ForceLaw):
     def _direction(self) -> None:
         norm = math.sqrt(float(self.f_desired @ self.f_desired))
         self.s = self.f_desired / norm if norm > 1e-12 else np.zeros(3)
+        self._s = self.s.tolist()
 
     def compute(self, m: Measurement) -> LawOutput:
         f = self._force(m)
-        x_d = self.reference(m.t)[0]
-        x, J, bias = task_kinematics(self.robot, m.q, m.qd)
-        e = x_d - x
-        s = self.s
-        force_term = self.kp * self.kf * (f - self.f_desired)     # K_P K_F (f_d - f_e)
-        position_term = self.kp * e
-        a = (s * (s @ force_term) + position_term - s * (s @ position_term)
-             - self.kd * (J @ m.qd))
-        u = self._inner(m, J, bias, a, f)
-        return LawOutput(u, x_d, x, e, self.f_desired.copy(), f)
+        fl = f.tolist()
+        x_d = components(self.reference, m.t)[0]
+        q, qd, x, J, bias = self._task_state(m)
+        e = [a - b for a, b in zip(x_d, x)]
+        s, kp, kf, kd, fd = self._s, self._kp, self._kf, self._kd, self._fd
+        force_term = [kp[i] * kf[i] * (fl[i] - fd[i]) for i in range(3)]   # K_P K_F (f_d - f_e)
+        position_term = [kp[i] * e[i] for i in range(3)]
+        sf = s[0] * force_term[0] + s[1] * force_term[1] + s[2] * force_term[2]
+        sp = s[0] * position_term[0] + s[1] * position_term[1] + s[2] * position_term[2]
+        v = mat_vec(J, qd)
+        a = [s[i] * sf + position_term[i] - s[i] * sp - kd[i] * v[i] for i in range(3)]
+        u = self._inner(q, qd, J, bias, a, fl)
+        return LawOutput(u, np.array(x_d), np.array(x), np.array(e), self.f_desired.copy(), f)

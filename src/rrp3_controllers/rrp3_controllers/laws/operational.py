@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..trajectory import components
 from .base import LawOutput, Measurement
-from .task import (TaskSpaceLaw, clip_effort, diagonal_gains, position_jacobian, robust_solve,
-                   task_kinematics)
+from .task import TaskSpaceLaw, clip_effort, diagonal_gains, mat_vec, solve_components
 
 
 class _TaskGainsLaw(TaskSpaceLaw):
@@ -22,6 +22,7 @@ class _TaskGainsLaw(TaskSpaceLaw):
         super().__init__(robot, reference, x_desired)
         self.kp = diagonal_gains('kp', kp)
         self.kd = diagonal_gains('kd', kd)
+        self._kp, self._kd = self.kp.tolist(), self.kd.tolist()
 
 
 class OperationalPDGravity(_TaskGainsLaw):
@@ -43,11 +44,11 @@ class OperationalPDGravity(_TaskGainsLaw):
     name = 'operational_pd_gravity'
 
     def compute(self, m: Measurement) -> LawOutput:
-        x_d = self.reference(m.t)[0]
-        x, J = position_jacobian(self.robot, m.q)
-        e = x_d - x
-        u = self.robot.gravity(m.q) + J.T @ (self.kp * e - self.kd * (J @ m.qd))
-        return LawOutput(clip_effort(self.robot, u), x_d, x, e)
+        x_d = components(self.reference, m.t)[0]
+        q, qd, x, J, _ = self._task_state(m)
+        e = [a - b for a, b in zip(x_d, x)]
+        u = self._pd_gravity(q, qd, J, e, self._kp, self._kd)
+        return LawOutput(u, np.array(x_d), np.array(x), np.array(e))
 
 
 class OperationalInverseDynamics(_TaskGainsLaw):
@@ -69,9 +70,12 @@ class OperationalInverseDynamics(_TaskGainsLaw):
     name = 'operational_inverse_dynamics'
 
     def compute(self, m: Measurement) -> LawOutput:
-        x_d, xd_d, xdd_d = self.reference(m.t)
-        x, J, bias = task_kinematics(self.robot, m.q, m.qd)
-        e = x_d - x
-        y = robust_solve(J, xdd_d + self.kd * (xd_d - J @ m.qd) + self.kp * e - bias)
-        u = self.robot.inverse_dynamics(m.q, m.qd, y)
-        return LawOutput(clip_effort(self.robot, u), x_d, x, e)
+        x_d, xd_d, xdd_d = components(self.reference, m.t)
+        q, qd, x, J, bias = self._task_state(m)
+        kp, kd = self._kp, self._kd
+        e = [a - b for a, b in zip(x_d, x)]
+        v = mat_vec(J, qd)
+        y = solve_components(J, [xdd_d[i] + kd[i] * (xd_d[i] - v[i]) + kp[i] * e[i] - bias[i]
+                                 for i in range(3)])
+        u = self._dynamics(q, qd, y)
+        return LawOutput(clip_effort(self.robot, u), np.array(x_d), np.array(x), np.array(e))

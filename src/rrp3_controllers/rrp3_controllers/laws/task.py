@@ -62,19 +62,44 @@ def robust_solve(J: np.ndarray, v: np.ndarray) -> np.ndarray:
     lambda^2 = LAMBDA_MAX^2 (1 - w / W_DLS)^2, continuous at w = W_DLS and
     bounded at w = 0 (gain <= 1 / (2 LAMBDA_MAX) along a lost direction).
     """
-    (a, b, c), (d, e, f), (g, h, i) = J.tolist()
+    return np.array(solve_components(np.asarray(J, dtype=float).reshape(-1).tolist(),
+                                     np.asarray(v, dtype=float).tolist()))
+
+
+def solve_components(J: list, v: list) -> list:
+    """:func:`robust_solve` on floats: J as 9 numbers row-major, v as 3; a list."""
+    a, b, c, d, e, f, g, h, i = J
     c0, c1, c2 = e * i - f * h, f * g - d * i, d * h - e * g     # cofactors of row 0
     det = a * c0 + b * c1 + c * c2
     w = abs(det)
     if w >= W_DLS:
-        x, y, z = v.tolist()
+        x, y, z = v
         inv = 1.0 / det
-        return np.array((
-            (c0 * x + (c * h - b * i) * y + (b * f - c * e) * z) * inv,
-            (c1 * x + (a * i - c * g) * y + (c * d - a * f) * z) * inv,
-            (c2 * x + (b * g - a * h) * y + (a * e - b * d) * z) * inv))
+        return [(c0 * x + (c * h - b * i) * y + (b * f - c * e) * z) * inv,
+                (c1 * x + (a * i - c * g) * y + (c * d - a * f) * z) * inv,
+                (c2 * x + (b * g - a * h) * y + (a * e - b * d) * z) * inv]
     lam = LAMBDA_MAX * (1.0 - w / W_DLS)
-    return J.T @ np.linalg.solve(J @ J.T + (lam * lam) * np.eye(3), v)
+    Jm = np.array(J).reshape(3, 3)
+    return (Jm.T @ np.linalg.solve(Jm @ Jm.T + (lam * lam) * np.eye(3), np.array(v))).tolist()
+
+
+# 3-vectors and 3x3 matrices (9 numbers, row-major) on floats: the task-space
+# laws run on these (a numpy call on a (3,) array costs ~20 float operations).
+def mat_vec(M, v) -> list:
+    """M v."""
+    return [M[0] * v[0] + M[1] * v[1] + M[2] * v[2], M[3] * v[0] + M[4] * v[1] + M[5] * v[2],
+            M[6] * v[0] + M[7] * v[1] + M[8] * v[2]]
+
+
+def mat_t_vec(M, v) -> list:
+    """M^T v."""
+    return [M[0] * v[0] + M[3] * v[1] + M[6] * v[2], M[1] * v[0] + M[4] * v[1] + M[7] * v[2],
+            M[2] * v[0] + M[5] * v[1] + M[8] * v[2]]
+
+
+def mat_mat(A, B) -> list:
+    """A B."""
+    return [sum(A[3 * r + k] * B[3 * k + c] for k in range(3)) for r in range(3) for c in range(3)]
 
 
 def unreachable_reason(robot, x) -> Optional[str]:
@@ -101,6 +126,24 @@ class TaskSpaceLaw(ControlLaw):
         if reference is None and x_desired is not None:
             reference = Constant(v.vector('x_desired', x_desired, 3))
         super().__init__(robot, reference)
+        # The one-state kernels the laws call on floats (robot.kernel).
+        self._kinematics = robot.kernel('task_kinematics')     # p (3), J_P (9), Jdot_P qd (3)
+        self._gravity = robot.kernel('gravity')
+        self._dynamics = robot.kernel('newton_euler')
+
+    def _task_state(self, m) -> tuple:
+        """(q, qd, p, J_P, Jdot_P qd) of a measurement as lists of floats."""
+        q, qd = m.q.tolist(), m.qd.tolist()
+        k = self._kinematics(q, qd)
+        return q, qd, k[0:3], k[3:12], k[12:15]
+
+    def _pd_gravity(self, q, qd, A, err, kp, kd) -> np.ndarray:
+        """g(q) + A^T (K_P err - K_D A qd), clipped (eq. 8.110, A = J_P, err = x~;
+        or its desired-frame form, A = J_Ad, err = x~ in the desired frame)."""
+        v = mat_vec(A, qd)
+        w = mat_t_vec(A, [kp[i] * err[i] - kd[i] * v[i] for i in range(3)])
+        g = self._gravity(q)
+        return clip_effort(self.robot, [g[i] + w[i] for i in range(3)])
 
     def coordinates(self, q: np.ndarray) -> np.ndarray:
         """The end-effector position x_e(q) [m, base frame]: what the law regulates."""
@@ -121,15 +164,15 @@ class TaskSpaceLaw(ControlLaw):
                 'steady error')
 
 
-def clip_effort(robot, u: np.ndarray) -> np.ndarray:
+def clip_effort(robot, u) -> np.ndarray:
     """u clipped to the robot's effort limits [N m | N] (what the plant applies).
 
     With finite q, q', forces and gains every law's u is finite (the damped
     inverse has no division by zero); the node refuses to send a non-finite
     effort in any case.
     """
-    lim = robot.effort_limit
-    return np.minimum(np.maximum(u, -lim), lim)
+    return np.array([m if x > m else (-m if x < -m else x)
+                     for x, m in zip(u, robot.effort_limit.tolist())])
 
 
 def diagonal_gains(name: str, value, positive: bool = False) -> np.ndarray:

@@ -1,0 +1,158 @@
+#!/usr/bin/env python3
+"""Fast mode vs the lockstep ROS run, per shipped scenario; kernels vs Pinocchio.
+
+    .venv/bin/python bench/bench_fast.py [--quick] [--duration S] [--skip-ros] [--keep DIR]
+
+(a) For every shipped scenario, in one run and interleaved (fast, ROS, fast):
+    the lockstep ROS run (`rrp3_sim.experiment.run`: recorder, controller and
+    simulator as three processes over Fast DDS, an isolated domain) and the
+    fast mode (`rrp3_sim.fast.run`, one process). Steps/s of the ROS run =
+    steps / (stamp of "reached end_time" - stamp of "controller answered;
+    stepping") from the simulator's own log; of the fast run = steps / the
+    wall time of its stepping and its bag (its `run` block), and without the
+    bag (`write_bag=False`, what a sweep runs). Best of the fast repeats.
+    Target: fast (with its bag) >= 30x ROS for every scenario.
+(b) Per-call inverse and forward dynamics of the fast path (the generated
+    one-state kernels on lists of floats, as the plant and the laws call
+    them; beside them the numpy API robot.inverse_dynamics/forward_dynamics)
+    against Pinocchio's rnea and aba from Python, timed interleaved in this
+    process: alternating repeats, the best of each. Target: <= Pinocchio's.
+"""
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import tempfile
+import timeit
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import Pin, Verdicts, banner, fmt, table, urdf_text  # noqa: E402
+from bench_loop import log_events  # noqa: E402
+
+TARGET_RATIO = 30.0
+
+
+def ros_steps_per_s(out: Path) -> float:
+    ev = log_events((out / 'logs' / 'simulator.log').read_text(errors='replace'))
+    t0 = next(t for t, _, m in ev if 'controller answered; stepping' in m)
+    t1 = next(t for t, _, m in ev if m.startswith('reached end_time'))
+    return None if t1 <= t0 else (_steps(out) / (t1 - t0))
+
+
+def _steps(out: Path) -> int:
+    doc = yaml.safe_load((out / 'scenario.yaml').read_text())
+    return round(float(doc['duration']) * 1000)
+
+
+def scenarios_table(tmp: Path, duration, skip_ros: bool, fast_repeats: int) -> dict:
+    from rrp3_sim import experiment, fast
+    from rrp3_sim.scenario import load_scenario, shipped_scenarios
+    rows, out = [], {}
+    for path in shipped_scenarios():
+        src = path
+        if duration is not None:
+            doc = yaml.safe_load(path.read_text())
+            doc['duration'] = duration
+            src = tmp / path.name
+            src.write_text(yaml.safe_dump(doc))
+        sc = load_scenario(src)
+        fast_bag, fast_nobag = [], []
+
+        def fast_round(k):
+            d = tmp / f'{path.stem}.fast{k}'
+            fast_bag.append(fast.run(sc, d, figures=False)['run']['steps_per_s'])
+            shutil.rmtree(d)
+            fast_nobag.append(fast.run(sc, d, write_bag=False, figures=False)['run']['steps_per_s'])
+            shutil.rmtree(d)
+        fast_round(0)
+        ros = None
+        if not skip_ros:
+            d = tmp / f'{path.stem}.ros'
+            experiment.run(sc, d, analysis=False, quiet=True)
+            ros = ros_steps_per_s(d)
+        for k in range(1, fast_repeats):
+            fast_round(k)
+        fb, fn = max(fast_bag), max(fast_nobag)
+        out[path.stem] = {'ros': ros, 'fast_bag': fb, 'fast': fn}
+        rows.append([path.stem, fmt(ros), fmt(fb), fmt(fn),
+                     '-' if ros is None else f'{fb / ros:.1f}x',
+                     '-' if ros is None else f'{fn / ros:.1f}x'])
+        print(f'  {path.stem}: ROS {fmt(ros)}, fast {fmt(fb)} (bag) / {fmt(fn)} (no bag) steps/s',
+              flush=True)
+    table(['scenario', 'ROS steps/s', 'fast+bag', 'fast, no bag', 'ratio (bag)', 'ratio (no bag)'],
+          rows, '(a) lockstep steps/s, ROS (3 processes, DDS, recorder) vs fast (one process)')
+    return out
+
+
+def kernels_table(robot, repeats: int) -> dict:
+    text, _ = urdf_text(robot)
+    peer = Pin(robot, text)
+    pin, model, data = peer.pin, peer.model, peer.data
+    rng = np.random.default_rng(0)
+    q = rng.uniform(robot.lower, robot.upper)
+    qd, qdd = rng.normal(size=3), rng.normal(size=3)
+    ql, qdl, qddl = q.tolist(), qd.tolist(), qdd.tolist()
+    ne, fd = robot.kernel('newton_euler'), robot.kernel('forward_dynamics')
+    np.testing.assert_allclose(ne(ql, qdl, qddl), pin.rnea(model, data, q, qd, qdd), rtol=1e-9)
+    np.testing.assert_allclose(fd(ql, qdl, qddl), pin.aba(model, data, q, qd, qdd), rtol=1e-9)
+    calls = {
+        'ID fast path (kernel, lists)': lambda: ne(ql, qdl, qddl),
+        'ID pin.rnea': lambda: pin.rnea(model, data, q, qd, qdd),
+        'ID robot.inverse_dynamics (numpy)': lambda: robot.inverse_dynamics(q, qd, qdd),
+        'FD fast path (kernel, lists)': lambda: fd(ql, qdl, qddl),
+        'FD pin.aba': lambda: pin.aba(model, data, q, qd, qdd),
+        'FD robot.forward_dynamics (numpy)': lambda: robot.forward_dynamics(q, qd, qdd),
+    }
+    number = 20000
+    best = {k: float('inf') for k in calls}
+    for _ in range(repeats):                      # alternating repeats, the best of each
+        for k, f in calls.items():
+            best[k] = min(best[k], timeit.timeit(f, number=number) / number)
+    us = {k: v * 1e6 for k, v in best.items()}
+    rows = [[k, fmt(v), f'{v / us["ID pin.rnea" if k.startswith("ID") else "FD pin.aba"]:.2f}x']
+            for k, v in us.items()]
+    table(['call (one state)', 'us', 'vs Pinocchio'], rows,
+          f'(b) per call, interleaved ({repeats} alternating repeats of {number:,}, best of each; '
+          f'pinocchio {peer.version})')
+    return us
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--quick', action='store_true', help='1 s scenarios, fewer repeats')
+    ap.add_argument('--duration', type=float, help='run every scenario this long [s sim]')
+    ap.add_argument('--skip-ros', action='store_true', help='fast mode only')
+    ap.add_argument('--keep', type=Path, help='keep the runs in this directory')
+    args = ap.parse_args()
+    banner('bench_fast: fast mode vs lockstep ROS; per-call dynamics vs Pinocchio')
+    from rrp3_description import load_robot
+    robot = load_robot()
+    duration = args.duration or (1.0 if args.quick else None)
+    v = Verdicts()
+    us = kernels_table(robot, 3 if args.quick else 7)
+    v.check('(b) ID per call, fast path / pin.rnea', us['ID fast path (kernel, lists)'] /
+            us['ID pin.rnea'], 1.0, 'x', False)
+    v.check('(b) FD per call, fast path / pin.aba', us['FD fast path (kernel, lists)'] /
+            us['FD pin.aba'], 1.0, 'x', False)
+    tmp = args.keep or Path(tempfile.mkdtemp(prefix='bench_fast_'))
+    tmp.mkdir(parents=True, exist_ok=True)
+    try:
+        res = scenarios_table(tmp, duration, args.skip_ros, 2)
+    finally:
+        if args.keep is None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    for name, r in res.items():
+        if r['ros'] is not None:
+            v.check(f'(a) {name}: fast (with bag) / ROS steps/s', r['fast_bag'] / r['ros'],
+                    TARGET_RATIO, 'x', True)
+    v.print()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
