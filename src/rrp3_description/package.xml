@@ -7,6 +7,8 @@
   <maintainer email="rrp3@example.com">rrp3 developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- rrp3_description._ckernels: the generated kernels in C (setup.py) -->
+  <build_depend>python3-dev</build_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>ament_index_python</exec_depend>

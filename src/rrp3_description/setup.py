@@ -1,7 +1,7 @@
 """ament_python package rrp3_description (colcon build, or pip install)."""
 from glob import glob
 
-from setuptools import find_packages, setup
+from setuptools import Extension, find_packages, setup
 
 PACKAGE = 'rrp3_description'
 
@@ -15,8 +15,13 @@ setup(
         (f'share/{PACKAGE}/config', glob('config/*.yaml')),
         (f'share/{PACKAGE}/urdf', glob('urdf/*.urdf')),
     ],
+    # The generated kernels of the packaged robot in C (rrp3_description/_ckernels.c,
+    # made by `python -m rrp3_description.codegen --c-module`); without FMA
+    # contraction, so that they equal the generated Python bit for bit.
+    ext_modules=[Extension(f'{PACKAGE}._ckernels', [f'{PACKAGE}/_ckernels.c'],
+                           extra_compile_args=['-O2', '-ffp-contract=off'])],
     install_requires=['setuptools'],
-    zip_safe=True,
+    zip_safe=False,
     maintainer='rrp3 developers',
     maintainer_email='rrp3@example.com',
     description='The RRP3 arm model: parameters, URDF, kinematics and dynamics.',

@@ -275,10 +275,18 @@ def trace_kernel(m: Model, name: str, wrench: int | None = None) -> "Traced":
 def specialised(m: Model, name: str, wrench: int | None = None, vector: bool = False) -> Callable[..., tuple]:
     """The generated kernel ``name`` for model m: ``fn(*groups) -> tuple`` of output components.
 
-    Cached per (model, kernel, wrench, variant): robots with equal models share it.
+    One state: its compiled C twin (rrp3_description._ckernels) when that was
+    generated from this same model, else the generated Python (the results
+    are the same bit for bit). Cached per (model, kernel, wrench, variant):
+    robots with equal models share it.
     """
-    from .codegen import compile_kernel
-    return compile_kernel(trace_kernel(m, name, wrench), vector)
+    from .codegen import c_twin, compile_kernel, emit
+    t = trace_kernel(m, name, wrench)
+    if not vector:
+        fast = c_twin(t.name, emit(t))
+        if fast is not None:
+            return fast
+    return compile_kernel(t, vector)
 
 
 def reference(m: Model, name: str, wrench: int | None = None, vector: bool = False) -> Callable[..., list]:

@@ -129,7 +129,7 @@ def test_the_generic_parts_agree(any_robot, sample_q, rng):
 def test_equal_models_share_their_generated_kernels(robot):
     again = Robot(robot.params)
     assert again.kernel("forward_dynamics") is robot.kernel("forward_dynamics")
-    assert "def forward_dynamics(q, qd, tau):" in robot.kernel("forward_dynamics").source
+    assert "def forward_dynamics(q, qd, tau):" in emit(trace_kernel(robot.model, "forward_dynamics"))
 
 
 def test_the_folding_removes_most_of_the_work(robot):
@@ -265,3 +265,45 @@ def test_one_state_with_many_velocities_broadcasts(motor_robot, sample_q, rng):
         assert K[i] == pytest.approx(motor_robot.kinetic_energy(q, QD[i]), abs=1e-13)
     with pytest.raises(ValueError, match="same shape"):
         motor_robot.coriolis_matrix(sample_q(motor_robot, 4), QD)
+
+
+# ------------------------------------------------------------- the C twins
+def test_the_checked_in_c_module_is_current():
+    """_ckernels.c is what `python -m rrp3_description.codegen --c-module` prints now."""
+    from pathlib import Path
+
+    from rrp3_description.codegen import c_module
+    from rrp3_description.model import Model
+    from rrp3_description.params import load_params
+    from rrp3_description.paths import packaged_robot_yaml
+    src = Path(__file__).resolve().parents[1] / "rrp3_description" / "_ckernels.c"
+    model = Model.from_params(load_params(packaged_robot_yaml()))
+    assert src.read_text() == c_module(model, "the packaged robot.yaml"), (
+        "regenerate: python -m rrp3_description.codegen --c-module > "
+        "src/rrp3_description/rrp3_description/_ckernels.c")
+
+
+def test_c_twins_are_the_python_kernels_bit_for_bit(robot, rng):
+    from rrp3_description import _ckernels
+    from rrp3_description.codegen import c_twin
+    names = []
+    for name, k in KERNELS.items():
+        for w in (None, 3, 6) if k.wrench else (None,):
+            t = trace_kernel(robot.model, name, w)
+            c, py = getattr(_ckernels, t.name), compile_kernel(t)
+            assert robot.kernel(name, w) is c and c_twin(t.name, emit(t)) is c
+            for _ in range(100):
+                args = [rng.uniform(-3.0, 3.0, len(syms)).tolist() for _, syms in t.groups]
+                assert c(*args) == py(*args), t.name
+            names.append(t.name)
+    assert sorted(names) == sorted(_ckernels.SOURCES)
+    # The guard of forward dynamics' solve, and bad arguments, are errors as in Python.
+    with pytest.raises(TypeError, match="takes 3 arguments"):
+        _ckernels.forward_dynamics([0.0] * 3, [0.0] * 3)
+    with pytest.raises(ValueError, match="q: expected 3 components, got 2"):
+        _ckernels.gravity([0.0, 1.0])
+
+
+def test_another_model_runs_its_python_kernels(motor_robot):
+    """A robot other than the packaged one has no C twin: the generated Python runs."""
+    assert hasattr(motor_robot.kernel("forward_dynamics"), "source")
