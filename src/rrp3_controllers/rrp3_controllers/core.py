@@ -85,6 +85,7 @@ class ControllerCore:
         self.pending = None                # a joint state waiting for the wrench of its stamp
         self._names: Optional[list] = None
         self._index: Optional[list[int]] = None
+        self._needed = 0                   # entries a joint state must have for that index
         self.answered = 0
         self._say = say
         self._reject = reject or (lambda what, why: say('reject-' + what, f'rejected {what}: {why}',
@@ -109,10 +110,10 @@ class ControllerCore:
     # -- measurements -----------------------------------------------------
     def wrench(self, sec: int, nanosec: int, force) -> Optional[Answer]:
         """A wrench [N, base frame]; the answer to a state that waited for it, if any."""
-        force = np.array(force, dtype=float)
-        if not np.all(np.isfinite(force)):
-            self._reject('wrench', f'non-finite force {force.tolist()}')
+        if not all(map(math.isfinite, force)):
+            self._reject('wrench', f'non-finite force {list(force)}')
             return None
+        force = np.array(force, dtype=float)
         stamp = itf.stamp_to_ns(sec, nanosec)
         self.wrenches[stamp] = force
         while len(self.wrenches) > WRENCH_BUFFER:
@@ -167,6 +168,7 @@ class ControllerCore:
                     self._index = [self._names.index(j) for j in self.robot.joint_names]
                 except ValueError:
                     self._index = None
+            self._needed = 0 if self._index is None else max(self._index) + 1
         return self._index
 
     def _control(self, sec, nanosec, names, position, velocity, force) -> Optional[Answer]:
@@ -175,7 +177,7 @@ class ControllerCore:
             self._reject('joint state', f'names {list(names)} lack some of '
                          f'{list(self.robot.joint_names)}')
             return None
-        if len(position) < max(idx) + 1 or len(velocity) < max(idx) + 1:
+        if len(position) < self._needed or len(velocity) < self._needed:
             self._reject('joint state', f'needs position and velocity for {self.n} joints, got '
                          f'{len(position)} positions, {len(velocity)} velocities')
             return None
@@ -208,5 +210,5 @@ class ControllerCore:
             array.array('d', out.reference.tolist()),
             array.array('d', out.measurement.tolist()),
             array.array('d', out.error.tolist()),
-            tuple(map(float, out.force_desired)) if forced else None,
-            tuple(map(float, out.force_measured)) if forced else None)
+            tuple(np.asarray(out.force_desired, dtype=float).tolist()) if forced else None,
+            tuple(np.asarray(out.force_measured, dtype=float).tolist()) if forced else None)

@@ -110,10 +110,8 @@ class SimulatorCore:
         p = self.plant
         sec, nsec = itf.ns_to_stamp(p.t_ns)
         q = p.q.tolist()
-        f = self.sensor.measure(p.contact_force)
+        f = self.sensor.measure(p.contact_force).tolist()
         T = self._fk(q)
-        rows = (T[0:4], T[4:8], T[8:12])
         return Published(sec, nsec, array.array('d', q), array.array('d', p.qd.tolist()),
-                         array.array('d', p.effort.tolist()),
-                         (float(f[0]), float(f[1]), float(f[2])),
-                         (float(T[3]), float(T[7]), float(T[11])), quaternion(rows))
+                         array.array('d', p.effort.tolist()), (f[0], f[1], f[2]),
+                         (T[3], T[7], T[11]), quaternion((T[0:4], T[4:8], T[8:12])))
