@@ -198,7 +198,9 @@ def main(argv=None) -> int:
         print(f'[experiment] error: {e}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print('[experiment] interrupted: nodes stopped, the bag is closed', file=sys.stderr)
+        print('[experiment] interrupted: ' + ('the fast run writes its bag and metrics at its end, '
+                                              'so there are none' if args.fast else
+                                              'nodes stopped, the bag is closed'), file=sys.stderr)
         return 130
     return 0
 
