@@ -108,7 +108,7 @@ def kernels_table(robot, repeats: int) -> dict:
         'FD pin.aba': lambda: pin.aba(model, data, q, qd, qdd),
         'FD robot.forward_dynamics (numpy)': lambda: robot.forward_dynamics(q, qd, qdd),
     }
-    number = 20000
+    number = 2000                 # short timings, many alternations: load hits both alike
     best = {k: float('inf') for k in calls}
     for _ in range(repeats):                      # alternating repeats, the best of each
         for k, f in calls.items():
@@ -134,7 +134,7 @@ def main() -> int:
     robot = load_robot()
     duration = args.duration or (1.0 if args.quick else None)
     v = Verdicts()
-    us = kernels_table(robot, 3 if args.quick else 7)
+    us = kernels_table(robot, 30 if args.quick else 150)
     v.check('(b) ID per call, fast path / pin.rnea', us['ID fast path (kernel, lists)'] /
             us['ID pin.rnea'], 1.0, 'x', False)
     v.check('(b) FD per call, fast path / pin.aba', us['FD fast path (kernel, lists)'] /
