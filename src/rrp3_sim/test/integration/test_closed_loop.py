@@ -47,9 +47,13 @@ def test_inverse_dynamics_tracks_a_quintic_in_lockstep(ros):
     q0, goal = np.array([0.0, -0.15, 0.0]), np.array([1.0, -0.25, 0.8])
     probe = ros.probe()
     states = probe.listen('/controller/state', ControllerState)
-    ros.start('simulator', 'simulator', params={'mode': 'lockstep', 'initial_positions': q0})
     ros.start('controller', 'controller', params={
         'controller': 'joint_inverse_dynamics', 'q_desired': goal, 'trajectory_duration': 2.0})
+    # The simulator starts once the probe is matched with the controller's
+    # state publisher: the probe hears the answer to the first state.
+    sub = next(s for s in probe.node.subscriptions if s.topic_name == '/controller/state')
+    probe.wait_for(lambda: sub.get_publisher_count() >= 1, 60, 'the controller state publisher')
+    ros.start('simulator', 'simulator', params={'mode': 'lockstep', 'initial_positions': q0})
     probe.wait_for(lambda: states and stamp_s(states[-1]) >= 2.5, 60, '2.5 s of sim time')
     with probe.lock:
         got = list(states)

@@ -45,10 +45,17 @@ def closed_loop(ros, controller: dict, T: float, sim: dict | None = None, timeou
     once the controller's ~/state has reached sim time T."""
     probe = ros.probe()
     states = probe.listen(STATE, ControllerState, depth=10000)
-    ros.start('simulator', 'simulator', params={'mode': 'lockstep', **(sim or {})})
     ctl = ros.start('controller', 'controller', params=controller)
+    wait_matched(probe, STATE, timeout)      # the probe hears the controller's first state
+    ros.start('simulator', 'simulator', params={'mode': 'lockstep', **(sim or {})})
     wait_sim_time(probe, states, T, timeout)
     return probe, states, ctl
+
+
+def wait_matched(probe, topic, timeout):
+    """Wait until the probe's subscription to topic is matched with a publisher."""
+    sub = next(s for s in probe.node.subscriptions if s.topic_name == topic)
+    probe.wait_for(lambda: sub.get_publisher_count() >= 1, timeout, f'a publisher of {topic}')
 
 
 def wait_sim_time(probe, box, t, timeout):
