@@ -275,6 +275,9 @@ def run(scenario: Scenario, out_dir, *, write_bag: bool = True, figures: bool = 
     (out / 'scenario.yaml').write_text(scenario.path.read_text())
     say(f'{scenario.name}: {scenario.description or scenario.law} '
         f'({scenario.duration:g} s, fast mode: one process, no middleware)')
+    if scenario.simulator.get('mode', 'lockstep') != 'lockstep':
+        say(f'note: the scenario sets simulator.mode = {scenario.simulator["mode"]}; '
+            'the fast mode always steps in lockstep')
     t0 = time.perf_counter()
     lockstep = simulate(scenario, say)
     setup = time.perf_counter() - t0 - lockstep.stepping_s

@@ -126,8 +126,10 @@ def test_without_bag_and_figures_the_metrics_are_the_same(tmp_path):
 
 def test_a_recorded_subset_is_all_the_bag_holds(tmp_path):
     sc = _scenario(tmp_path, '01_joint_pd_gravity', duration=0.1,
-                   record=['/joint_states', '/controller/state'])
-    m = fast.run(sc, tmp_path / 'r', figures=False)
+                   record=['/joint_states', '/controller/state'], simulator={'mode': 'realtime'})
+    said = []
+    m = fast.run(sc, tmp_path / 'r', figures=False, say=said.append)
+    assert any('the fast mode always steps in lockstep' in line for line in said), said
     assert m['messages'] == {'/controller/state': 101, '/joint_states': 101}
     assert set(read_bag(tmp_path / 'r' / 'bag').topics) == {'/joint_states', '/controller/state'}
 
