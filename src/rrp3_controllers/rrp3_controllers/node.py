@@ -28,11 +28,9 @@ plant's.
 """
 from __future__ import annotations
 
-import array
 import math
 import sys
 import time
-from collections import OrderedDict
 from typing import Optional
 
 import numpy as np
@@ -41,12 +39,13 @@ from rrp3_description import interfaces as itf
 from rrp3_description.resources import load_parameter_defaults, share_file
 
 from . import validation as v
-from .laws import JOINT, LAWS, TASK, ControlLaw, Measurement
+from .core import Answer, ControllerCore, controller_robot, law_settings
+from .laws import JOINT, LAWS, TASK
 from .ros_params import (ParamSpec, SubscriberGate, ValidatedParameters, final_log,
                          flush_publishers, help_text, hot_publisher_events,
-                         parse_expected_subscribers, print_help_if_asked, run_node,
+                         parse_expected_subscribers, print_help_if_asked, publisher_qos, run_node,
                          spin_until_shutdown)
-from .trajectory import Constant, point_to_point
+from .trajectory import Constant
 from .validation import ParameterValueError
 
 #: Parameters every law shares.
@@ -64,8 +63,6 @@ COMMON_SPECS = (
     ParamSpec('payload_mass', 'kg, >= 0: a point mass at the end-effector origin added to the '
               'last link of the controller\'s model.', read_only=True),
 )
-#: The parameter that holds the target, by the space of the law's reference.
-TARGET = {JOINT: 'q_desired', TASK: 'x_desired'}
 #: Parameters some laws read; a law declares only those in its `parameters`.
 LAW_SPECS = {
     'q_desired': ParamSpec('q_desired', 'Joint-space target [rad, m, rad] (joint-space laws).'),
@@ -157,19 +154,21 @@ class ControllerNode:
         if self.law_cls is None:
             raise ParameterValueError(
                 f'controller: unknown law {name!r}; valid: {", ".join(LAWS)}')
-        self.target_name = TARGET[self.law_cls.space]
         specs = COMMON_SPECS + tuple(LAW_SPECS[p] for p in self.law_cls.parameters)
-        self.law: Optional[ControlLaw] = None
         self.params = ValidatedParameters(self.node, node_defaults(name), specs,
                                           self._build, self._apply)
-        self.law = self.params.settings['law']
-        self.n = self.robot.n
+        self.n = len(self.robot.joint_names)
+        self.rejected = 0
+        self._last_log: dict[str, float] = {}
+        # What the node computes per joint state lives in the core (shared
+        # with the fast in-process run): messages in, calls, messages out.
+        self.core = ControllerCore(self.robot, self.params.settings, self._throttled, self._reject)
         self._warn_target(self.params.settings)
 
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         # The control path keeps the latest measurement only (README, "Interfaces").
         latest = QoSProfile(depth=itf.CONTROL_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
-        out_qos = QoSProfile(depth=itf.PUBLISHER_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+        out_qos = publisher_qos()
         self.pub_cmd = self.node.create_publisher(Float64MultiArray, itf.EFFORT_COMMANDS, out_qos,
                                                   event_callbacks=hot_publisher_events())
         self.pub_state = self.node.create_publisher(ControllerState, itf.CONTROLLER_STATE, out_qos,
@@ -181,9 +180,6 @@ class ControllerNode:
                                    self.params.settings['expected_subscribers'], self.log)
         # The wrench subscription is created first: when a wrench and the
         # JointState of the same step are both waiting, the wrench is taken first.
-        self.wrenches: OrderedDict[int, np.ndarray] = OrderedDict()
-        self.synced = False           # wrench stamps equal joint-state stamps (simulation)
-        self.pending = None           # a JointState waiting for the wrench of its stamp
         if self.law_cls.needs_force:
             self.node.create_subscription(WrenchStamped, itf.WRENCH, self._on_wrench, latest)
         self.node.create_subscription(JointState, itf.JOINT_STATES, self._on_joint_state, latest)
@@ -200,43 +196,25 @@ class ControllerNode:
         self._cmd_dim = MultiArrayDimension()
         self._cmd.layout.dim = [self._cmd_dim]
         self._state_msg = ControllerState()
-        self.index: Optional[list[int]] = None     # joint order of incoming JointStates
-        self.t_last_ns = -1               # stamp of the last joint state (a jump back restarts)
-        self.wrench_last_ns = -1
-        self.restart_trajectory = True
-        self.rejected = 0
-        self._last_log: dict[str, float] = {}
-        self.answered = 0
-        self.last_error = None            # of the last answer (the closing summary)
         self.log.info(f'controller: {name}, ' + ', '.join(
             f'{k} = {np.asarray(self.params.values[k]).tolist()}' for k in self.law_cls.parameters))
 
     # -- parameters ------------------------------------------------------
     def _build(self, p: dict) -> dict:
         if self.robot is None:        # read-only: loaded once
-            self.robot = v.robot_model(p['robot_description_file'], p['payload_mass'])
-        kwargs = {k: p[k] for k in self.law_cls.parameters}
-        law = self.law_cls(self.robot, **kwargs)
-        target = v.vector(self.target_name, p[self.target_name], self.robot.n)
-        return {
-            'law': law,
-            'expected_subscribers': parse_expected_subscribers(
-                'expected_subscribers', p['expected_subscribers'],
-                (itf.EFFORT_COMMANDS, itf.CONTROLLER_STATE_TOPIC)),
-            'target': target,
-            'warning': law.check_target(target),
-            'trajectory_duration': v.scalar('trajectory_duration', p['trajectory_duration'],
-                                            minimum=0.0),
-        }
+            self.robot = controller_robot(p)
+        return {**law_settings(self.law_cls, self.robot, p),
+                'expected_subscribers': parse_expected_subscribers(
+                    'expected_subscribers', p['expected_subscribers'],
+                    (itf.EFFORT_COMMANDS, itf.CONTROLLER_STATE_TOPIC))}
 
     def _apply(self, settings: dict) -> None:
-        old = self.law
-        self.law = settings['law']
-        if old is not None:
-            self.law.set_reference(old.reference)
-            self.law.take_state(old)       # integrators carry over a gain change
-        self.restart_trajectory = True     # a new target: move there from where we are
+        self.core.apply(settings)          # integrators carry over, a move to the new target
         self._warn_target(settings)
+
+    @property
+    def law(self):
+        return self.core.law
 
     def _warn_target(self, settings: dict) -> None:
         if settings['warning']:
@@ -260,14 +238,6 @@ class ControllerNode:
         self.rejected += 1
         self._throttled('reject-' + what, f'rejected {what} ({self.rejected} so far): {why}')
 
-    def _joint_index(self, names) -> Optional[list[int]]:
-        if not names:
-            return list(range(self.n))
-        try:
-            return [list(names).index(j) for j in self.robot.joint_names]
-        except ValueError:
-            return None
-
     # -- references ------------------------------------------------------
     def _on_joint_reference(self, msg) -> None:
         try:
@@ -282,8 +252,7 @@ class ControllerNode:
         if self.law.space != JOINT:
             self._reject('reference', f'{self.law.name} takes a task-space reference')
             return
-        self.law.set_reference(lambda t, q=q, qd=qd, qdd=qdd: (q, qd, qdd))
-        self.restart_trajectory = False
+        self.core.set_reference(lambda t, q=q, qd=qd, qdd=qdd: (q, qd, qdd))
 
     def _task_vector(self, what: str, msg, vec) -> Optional[np.ndarray]:
         """The 3 numbers of a stamped task-space reference, or None (rejected)."""
@@ -309,8 +278,7 @@ class ControllerNode:
         warning = self.law.check_target(x)
         if warning:
             self._throttled('unreachable', warning)
-        self.law.set_reference(Constant(x))
-        self.restart_trajectory = False
+        self.core.set_reference(Constant(x))
 
     def _on_wrench_reference(self, msg) -> None:
         f = self._task_vector('wrench reference', msg, msg.wrench.force)
@@ -321,129 +289,45 @@ class ControllerNode:
             return
         self.law.set_force_desired(f)
 
-    def _start_trajectory(self, t: float, q: np.ndarray) -> None:
-        s = self.params.settings
-        start = self.law.coordinates(q)
-        self.law.set_reference(point_to_point(start, s['target'], t, s['trajectory_duration']))
-        self.restart_trajectory = False
-
     # -- measurements ----------------------------------------------------
     def _on_wrench(self, msg) -> None:
-        stamp = itf.stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
-        if stamp < self.wrench_last_ns:
-            self.wrenches.clear()         # time jumped back: the old run's wrenches are void
-        self.wrench_last_ns = stamp
-        f = msg.wrench.force
-        force = np.array((f.x, f.y, f.z))
-        if not np.all(np.isfinite(force)):
-            self._reject('wrench', f'non-finite force {force.tolist()}')
-            return
-        self.wrenches[stamp] = force
-        while len(self.wrenches) > 64:
-            self.wrenches.popitem(last=False)
-        if self.pending is not None:
-            pending_stamp, msg_js = self.pending
-            if pending_stamp == stamp:
-                self.synced = True          # the simulator stamps both alike
-            elif self.synced:
-                return                      # not this state's wrench: wait for that one
-            self.pending = None
-            self._control(msg_js, force)
-
-    def _force_for(self, stamp: int, msg) -> Optional[np.ndarray]:
-        """The wrench of this step, or None when it must be waited for.
-
-        In simulation the wrench and the JointState of a step carry the same
-        stamp: the state waits for its own wrench (pending), which makes a
-        lockstep run deterministic whatever order the two arrive in. A real
-        sensor's stamps never equal the joint states': the latest wrench is used.
-        """
-        f = self.wrenches.get(stamp)
-        if f is not None:
-            self.synced = True
-            return f
-        if self.synced or not self.wrenches:
-            if not self.wrenches:
-                self._throttled('no-wrench', f'{self.law.name} waits for a force measurement on '
-                                f'{itf.WRENCH}; no command is sent until one arrives', 'info')
-            self.pending = (stamp, msg)     # answered when its (or a first) wrench arrives
-            return None
-        return next(reversed(self.wrenches.values()))
+        f, stamp = msg.wrench.force, msg.header.stamp
+        self._send(self.core.wrench(stamp.sec, stamp.nanosec, (f.x, f.y, f.z)))
 
     def _on_joint_state(self, msg) -> None:
         if not self.gate.ready():
             return                      # the start guarantee: not before our listeners match
-        stamp = itf.stamp_to_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
-        if stamp < self.t_last_ns:
-            self._time_jumped_back(stamp)
-        self.t_last_ns = stamp
-        force = None
-        if self.law_cls.needs_force:
-            force = self._force_for(stamp, msg)
-            if force is None:
-                return
-        self._control(msg, force)
-
-    def _time_jumped_back(self, stamp: int) -> None:
-        self.log.warning(f'time jumped back from t = {self.t_last_ns * 1e-9:.3f} s to '
-                         f'{stamp * 1e-9:.3f} s (a restarted simulator?): restarting the '
-                         'reference and the integrators from the measured state')
-        self.law.reset()
-        self.restart_trajectory = True
-        self.pending = None
-
-    def _control(self, msg, force) -> None:
-        idx = self._joint_index(msg.name)
-        if idx is None:
-            self._reject('joint state', f'names {list(msg.name)} lack some of '
-                         f'{list(self.robot.joint_names)}')
-            return
-        if len(msg.position) < max(idx) + 1 or len(msg.velocity) < max(idx) + 1:
-            self._reject('joint state', f'needs position and velocity for {self.n} joints, got '
-                         f'{len(msg.position)} positions, {len(msg.velocity)} velocities')
-            return
-        q = np.array([msg.position[i] for i in idx])
-        qd = np.array([msg.velocity[i] for i in idx])
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-            self._reject('joint state', f'non-finite q = {q.tolist()}, qd = {qd.tolist()}')
-            return
         stamp = msg.header.stamp
-        t = stamp.sec + stamp.nanosec * 1e-9
-        if self.restart_trajectory:
-            self._start_trajectory(t, q)
-        out = self.law.compute(Measurement(t, q, qd, force))
-        u = np.asarray(out.effort, dtype=float)
-        if not np.all(np.isfinite(u)):
-            self._throttled('nan', f'{self.law.name} produced a non-finite effort at t = {t:.4f} s '
-                            f'(q = {q.tolist()}); not sent', 'error')
+        self._send(self.core.joint_state(stamp.sec, stamp.nanosec, msg.name, msg.position,
+                                         msg.velocity))
+
+    def _send(self, a: Optional[Answer]) -> None:
+        """Publish the command and the state of an answer (the core's contents)."""
+        if a is None:
             return
         cmd, dim = self._cmd, self._cmd_dim
-        dim.label = itf.make_tag(itf.stamp_to_ns(stamp.sec, stamp.nanosec))
+        dim.label = a.tag
         dim.size = dim.stride = self.n
-        effort = array.array('d', u.tolist())
-        cmd.data = effort
+        cmd.data = a.effort
         self.pub_cmd.publish(cmd)
-        self.answered += 1
-        self.last_error = out.error
         st = self._state_msg
-        st.header.stamp = stamp
-        st.header.frame_id = '' if self.law.space == JOINT else itf.BASE_FRAME
-        st.controller = self.law.name
-        st.space = st.SPACE_JOINT if self.law.space == JOINT else st.SPACE_TASK
-        st.reference = array.array('d', np.asarray(out.reference, dtype=float).tolist())
-        st.measurement = array.array('d', np.asarray(out.measurement, dtype=float).tolist())
-        st.error = array.array('d', np.asarray(out.error, dtype=float).tolist())
-        st.effort = effort
-        st.force_valid = out.force_desired is not None
+        st.header.stamp.sec, st.header.stamp.nanosec = a.sec, a.nanosec
+        st.header.frame_id = a.frame_id
+        st.controller = a.controller
+        st.space = a.space
+        st.reference = a.reference
+        st.measurement = a.measurement
+        st.error = a.error
+        st.effort = a.effort
+        st.force_valid = a.force_desired is not None
         if st.force_valid:
-            fd, fm = out.force_desired, out.force_measured
-            st.force_desired.x, st.force_desired.y, st.force_desired.z = map(float, fd)
-            st.force_measured.x, st.force_measured.y, st.force_measured.z = map(float, fm)
+            fd, fm = a.force_desired, a.force_measured
+            st.force_desired.x, st.force_desired.y, st.force_desired.z = fd
+            st.force_measured.x, st.force_measured.y, st.force_measured.z = fm
         else:
             st.force_desired.x = st.force_desired.y = st.force_desired.z = 0.0
             st.force_measured.x = st.force_measured.y = st.force_measured.z = 0.0
-        pe = out.parameter_estimate
-        st.parameter_estimate = array.array('d', () if pe is None else pe.tolist())
+        st.parameter_estimate = a.parameter_estimate
         self.pub_state.publish(st)
 
     def flush(self, timeout_s: float) -> None:
@@ -452,9 +336,10 @@ class ControllerNode:
         flush_publishers((self.pub_cmd, self.pub_state), timeout_s)
 
     def close(self) -> None:
-        err = ('' if self.last_error is None else
-               f', last error max |e| = {np.max(np.abs(self.last_error)):.3e}')
-        final_log(self.node.get_name(), f'controller: answered {self.answered} joint states, '
+        c = self.core
+        err = ('' if c.last_error is None else
+               f', last error max |e| = {max(map(abs, c.last_error)):.3e}')
+        final_log(self.node.get_name(), f'controller: answered {c.answered} joint states, '
                   f'rejected {self.rejected} messages{err}')
 
     def destroy_node(self) -> None:

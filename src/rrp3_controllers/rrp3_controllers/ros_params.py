@@ -18,6 +18,8 @@ import time
 from dataclasses import dataclass
 from typing import Callable, Generic, Iterable, Optional, TypeVar
 
+from rrp3_description import interfaces as itf
+
 from .validation import ParameterValueError
 
 T = TypeVar('T')
@@ -234,6 +236,15 @@ def flush_publishers(publishers, timeout_s: float) -> None:
         while not pub.wait_for_all_acked(Duration(seconds=min(0.05, max(end - time.monotonic(), 0.0)))):
             if time.monotonic() >= end or len(_signals) > signals:
                 return
+
+
+def publisher_qos():
+    """The rclpy QoSProfile of the suite's publishers (interfaces.PUBLISHER_QOS)."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    q = itf.PUBLISHER_QOS
+    return QoSProfile(history=HistoryPolicy[q['history'].upper()], depth=q['depth'],
+                      reliability=ReliabilityPolicy[q['reliability'].upper()],
+                      durability=DurabilityPolicy[q['durability'].upper()])
 
 
 def hot_publisher_events():

@@ -83,6 +83,11 @@ def parse_tag(label: str) -> Optional[int]:
 #: subscriber that falls behind by up to this many messages (10 s at 1 kHz),
 #: such as the recorder on a busy machine, still receives every message.
 PUBLISHER_DEPTH = 10000
+#: The QoS every publisher of the simulator and the controller offers (the
+#: one source: the nodes build their publishers from it, the fast mode's bag
+#: lists it as the recorder finds it on the graph).
+PUBLISHER_QOS = {'history': 'keep_last', 'depth': PUBLISHER_DEPTH, 'reliability': 'reliable',
+                 'durability': 'volatile'}
 #: History depth of the control path's subscriptions (the simulator's
 #: commands, the controller's joint states and wrenches): reliable, keep-last
 #: 1, so a late loop acts on the latest value and never on a queue of old

@@ -47,6 +47,25 @@ SUITE_TOPICS = {
 }
 
 
+#: A duration QoS policy left at its default (infinite), as discovery reports it [ns].
+_INFINITE_NS = 9_223_372_036_854_775_807
+
+
+def discovered_qos(profile: Optional[dict] = None) -> Qos:
+    """The QoS a publisher of ``profile`` (default: the suite's,
+    interfaces.PUBLISHER_QOS) shows on the graph, as rosbags' Qos: what the
+    recorder lists for it. Discovery carries neither history nor depth
+    (UNKNOWN, 0); the durations are the defaults (infinite)."""
+    from rosbags.interfaces import (QosDurability, QosHistory, QosLiveliness,
+                                    QosReliability, QosTime)
+    from rrp3_description import interfaces as itf
+    p = itf.PUBLISHER_QOS if profile is None else profile
+    inf = QosTime(*divmod(_INFINITE_NS, 1_000_000_000))
+    return Qos(QosHistory.UNKNOWN, 0, QosReliability[p['reliability'].upper()],
+               QosDurability[p['durability'].upper()], inf, inf, QosLiveliness.AUTOMATIC, inf,
+               False)
+
+
 class BagError(RuntimeError):
     """A bag is missing, empty, corrupt or would be overwritten; the message says which."""
 

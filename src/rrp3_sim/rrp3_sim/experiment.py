@@ -1,6 +1,6 @@
 """The experiment runner: one scenario, end to end, into a directory.
 
-    experiment SCENARIO [--out DIR] [--storage mcap|sqlite3] [--overwrite] [--no-analysis]
+    experiment SCENARIO [--out DIR] [--storage mcap|sqlite3] [--overwrite] [--no-analysis] [--fast]
 
 SCENARIO is a scenario file, or a shipped scenario's name or file stem
 (`experiment --list`).
@@ -17,12 +17,14 @@ bag); stops everything, with no orphans even on Ctrl-C; then analyses the bag.
 DIR holds: bag/ (rosbag2, MCAP unless --storage or the scenario's recorder
 section says sqlite3), params/ (the resolved parameters of each
 node, as params files), logs/, recorder_stats.json, metrics.json, figures/.
+
+--fast runs the same lockstep run in this one process without middleware
+(rrp3_sim.fast): the nodes' stepping code, the same bag, metrics and figures.
 """
 from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
 import time
 from datetime import datetime
@@ -30,10 +32,11 @@ from pathlib import Path
 from typing import Optional
 
 from .background import BackgroundNode
+from .fast import FastRunError
 from .processes import ProcessGroup, executable, isolated_env
 from .bag import STORAGES
-from .scenario import (Scenario, ScenarioError, find_scenario, load_scenario, params_file,
-                       scenario_name, shipped_scenarios)
+from .scenario import (Scenario, ScenarioError, empty_output_dir, find_scenario, load_scenario,
+                       params_file, scenario_name, shipped_scenarios)
 
 CONNECT_TIMEOUT_S = 60.0
 
@@ -88,12 +91,7 @@ def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool =
     storage (mcap or sqlite3), when given, overrides the scenario's recorder section.
     """
     say = (lambda m: None) if quiet else _say
-    out = Path(out)
-    if out.exists() and any(out.iterdir()):
-        if not overwrite:
-            raise ExperimentError(f'{out} exists and is not empty; refusing to overwrite it '
-                                  '(use --overwrite or another --out)')
-        shutil.rmtree(out)
+    out = empty_output_dir(out, overwrite, ExperimentError)
     (out / 'params').mkdir(parents=True, exist_ok=True)
     sim_expected, ctl_expected = expected_subscribers(scenario)
     sim_params = {**scenario.simulator, 'end_time': scenario.duration,
@@ -186,6 +184,9 @@ def parser() -> argparse.ArgumentParser:
                     help='bag storage (default: the scenario\'s recorder.storage, else mcap)')
     ap.add_argument('--overwrite', action='store_true', help='replace an existing output directory')
     ap.add_argument('--no-analysis', action='store_true', help='record only')
+    ap.add_argument('--fast', action='store_true',
+                    help='run in this process without middleware (rrp3_sim.fast): the same '
+                    'bag as the lockstep ROS run, many times faster')
     ap.add_argument('--list', action='store_true', help='list the shipped scenarios and exit')
     return ap
 
@@ -204,12 +205,23 @@ def main(argv=None) -> int:
     try:
         scenario = load_scenario(find_scenario(args.scenario))
         out = args.out or Path('runs') / datetime.now().strftime('%Y%m%d_%H%M%S') / scenario.name
+        if args.fast:
+            if args.no_analysis:
+                ap.error('--fast always analyses (its metrics come from the run in memory)')
+            from . import fast
+            m = fast.run(scenario, out, overwrite=args.overwrite, say=_say, storage=args.storage)
+            from .analysis.report import summary_lines
+            _say(f'status {m["status"]}; metrics and figures in {out}')
+            print('\n'.join(summary_lines(m)))
+            return 0 if m['status'] == 'ok' else 3
         run(scenario, out, args.overwrite, not args.no_analysis, storage=args.storage)
-    except (ScenarioError, ExperimentError) as e:
+    except (ScenarioError, ExperimentError, FastRunError) as e:
         print(f'[experiment] error: {e}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print('[experiment] interrupted: nodes stopped, the bag is closed', file=sys.stderr)
+        print('[experiment] interrupted: ' + ('the fast run writes its bag and metrics at its end, '
+                                              'so there are none' if args.fast else
+                                              'nodes stopped, the bag is closed'), file=sys.stderr)
         return 130
     return 0
 

@@ -46,13 +46,20 @@ def closed_loop(ros, controller: dict, T: float, sim: dict | None = None, timeou
     probe's subscriptions (expected_subscribers): it sees the run from t = 0."""
     probe = ros.probe()
     states = probe.listen(STATE, ControllerState, depth=10000)
+    ctl = ros.start('controller', 'controller', params={
+        'expected_subscribers': probe.expected_subscribers(CONTROLLER_LISTENERS), **controller})
+    wait_matched(probe, STATE, timeout)      # the probe hears the controller's first state
     ros.start('simulator', 'simulator', params={
         'mode': 'lockstep', 'expected_subscribers': probe.expected_subscribers(SIMULATOR_LISTENERS),
         **(sim or {})})
-    ctl = ros.start('controller', 'controller', params={
-        'expected_subscribers': probe.expected_subscribers(CONTROLLER_LISTENERS), **controller})
     wait_sim_time(probe, states, T, timeout)
     return probe, states, ctl
+
+
+def wait_matched(probe, topic, timeout):
+    """Wait until the probe's subscription to topic is matched with a publisher."""
+    sub = next(s for s in probe.node.subscriptions if s.topic_name == topic)
+    probe.wait_for(lambda: sub.get_publisher_count() >= 1, timeout, f'a publisher of {topic}')
 
 
 def wait_sim_time(probe, box, t, timeout):
