@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import heapq
 import sqlite3
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable, Optional, Sequence
@@ -115,6 +116,67 @@ class _Topic:
     qos: Sequence[Qos] = ()
 
 
+#: The mcap versions whose Writer.add_message _direct_writer reproduces.
+_DIRECT_MCAP_VERSIONS = ('1.6.0',)
+#: A Message record's head: opcode, record length, channel, sequence, log and publish time.
+_MESSAGE_HEAD = struct.Struct('<BQHIQQ')
+
+
+def _direct_writer(w):
+    """A function (channel, seq, t_ns, raw) that does what w.add_message(channel,
+    log_time=t_ns, data=raw, publish_time=t_ns, sequence=seq) does to a chunked
+    mcap Writer, byte for byte (the same statistics, chunk, message index and
+    Message record, the same chunk boundaries), in one struct.pack instead of
+    eight writes and a seek; None when the mcap library is not a version it
+    was checked against (then add_message is called). test_bag compares the
+    two files byte for byte."""
+    import mcap
+    from mcap.records import MessageIndex
+    from mcap.opcode import Opcode
+    try:
+        if mcap.__version__ not in _DIRECT_MCAP_VERSIONS:
+            return None
+        stats = w._Writer__statistics
+        chunks = w._Writer__chunk_builder
+        chunk_size = w._Writer__chunk_size
+        finalize = w._Writer__finalize_chunk
+        chunks.record_writer._buffer     # noqa: B018 - present, or no direct path
+    except AttributeError:
+        return None
+    if chunks is None:
+        return None
+    head, opcode = _MESSAGE_HEAD.pack, Opcode.MESSAGE
+    counts = stats.channel_message_counts
+
+    def direct(channel: int, seq: int, t_ns: int, raw: bytes) -> None:
+        if stats.message_count == 0:
+            stats.message_start_time = t_ns
+        elif t_ns < stats.message_start_time:
+            stats.message_start_time = t_ns
+        if t_ns > stats.message_end_time:
+            stats.message_end_time = t_ns
+        counts[channel] += 1
+        stats.message_count += 1
+        c = chunks
+        if c.num_messages == 0:
+            c.message_start_time = t_ns
+        elif t_ns < c.message_start_time:
+            c.message_start_time = t_ns
+        if t_ns > c.message_end_time:
+            c.message_end_time = t_ns
+        index = c.message_indices.get(channel)
+        if index is None:
+            index = c.message_indices[channel] = MessageIndex(channel_id=channel, records=[])
+        buf = c.record_writer._buffer
+        index.records.append((t_ns, buf.tell()))
+        c.num_messages += 1
+        buf.write(head(opcode, 22 + len(raw), channel, seq, t_ns, t_ns))
+        buf.write(raw)
+        if buf.tell() > chunk_size:
+            finalize()
+    return direct
+
+
 class _Mcap:
     """An MCAP file as rosbag2's MCAP storage plugin writes it, with CRCs."""
 
@@ -126,6 +188,7 @@ class _Mcap:
                              enable_crcs=True, enable_data_crcs=True)
         self._w.start(profile='ros2', library='rrp3_sim (mcap)')
         self._schemas: dict = {}
+        self._direct = _direct_writer(self._w)
 
     def channel(self, t: _Topic) -> int:
         ts = typestore()
@@ -138,7 +201,11 @@ class _Mcap:
             'topic_type_hash': ts.hash_rihs01(t.typename)})
 
     def write(self, channel: int, seq: int, t_ns: int, raw: bytes) -> None:
-        self._w.add_message(channel, log_time=t_ns, data=raw, publish_time=t_ns, sequence=seq)
+        if self._direct is not None:
+            self._direct(channel, seq, t_ns, raw)
+        else:
+            self._w.add_message(channel, log_time=t_ns, data=raw, publish_time=t_ns,
+                                sequence=seq)
 
     def close(self, metadata: dict) -> None:
         self._w.add_metadata('rosbag2', {'serialized_metadata': yaml.safe_dump(
@@ -228,8 +295,7 @@ class BagWriter:
         self._topics[topic] = _Topic(topic, typename)
         self.written[topic] = self.late[topic] = self._counts[topic] = 0
 
-    def write(self, topic: str, t_ns: int, raw: bytes) -> None:
-        """Queue one message (CDR bytes as received) at log time t_ns."""
+    def _accept(self, topic: str, t_ns: int, raw: bytes) -> tuple:
         t = self._topics[topic]
         if t.trim is None:
             t.trim = cdr_length(t.typename, raw) + 3 < len(raw)
@@ -237,10 +303,28 @@ class BagWriter:
             raw = bytes(raw[:cdr_length(t.typename, raw)])
         t_ns = int(t_ns)
         self._seq += 1
-        heapq.heappush(self._pending, (t_ns, self._seq, topic, raw))
         self.written[topic] += 1
         self._newest = t_ns if self._newest is None else max(self._newest, t_ns)
+        return t_ns, raw
+
+    def write(self, topic: str, t_ns: int, raw: bytes) -> None:
+        """Queue one message (CDR bytes as received) at log time t_ns."""
+        t_ns, raw = self._accept(topic, t_ns, raw)
+        heapq.heappush(self._pending, (t_ns, self._seq, topic, raw))
         self._flush(self._newest - self.reorder_window_ns)
+
+    def write_ordered(self, topic: str, t_ns: int, raw: bytes) -> None:
+        """write() for a writer whose log times never decrease (the fast
+        mode): the same file as write() would give, without the reorder queue
+        (with ordered input the queue gives back the input order).
+        BagError if t_ns is earlier than the last message's."""
+        if self._pending:
+            self._flush(None)
+        if self._last is not None and t_ns < self._last:
+            raise BagError(f'{topic}: log time {t_ns} ns before {self._last} ns '
+                           '(write_ordered takes non-decreasing log times; use write)')
+        t_ns, raw = self._accept(topic, t_ns, raw)
+        self._put(t_ns, self._seq, topic, raw)
 
     def _flush(self, until_ns: Optional[int]) -> None:
         """Write the queued messages with log time <= until_ns (all for None), in order."""
@@ -249,14 +333,18 @@ class BagWriter:
             if self._last is not None and t_ns < self._last:
                 self.late[topic] += 1
                 t_ns = self._last
-            t = self._topics[topic]
-            if t.channel is None:
-                self._open_channel(t)
-            self._store.write(t.channel, seq, t_ns, raw)
-            self._counts[topic] += 1
-            self._last = t_ns
-            self._start = t_ns if self._start is None else self._start
-            self._end = t_ns
+            self._put(t_ns, seq, topic, raw)
+
+    def _put(self, t_ns: int, seq: int, topic: str, raw: bytes) -> None:
+        t = self._topics[topic]
+        if t.channel is None:
+            self._open_channel(t)
+        self._store.write(t.channel, seq, t_ns, raw)
+        self._counts[topic] += 1
+        self._last = t_ns
+        if self._start is None:
+            self._start = t_ns
+        self._end = t_ns
 
     def _open_channel(self, t: _Topic) -> None:
         t.qos = tuple(self.qos_of(t.name)) if self.qos_of is not None else ()

@@ -191,29 +191,25 @@ def _answer_messages(topic: str, got: list) -> list:
         **({'parameter_estimate': [a.parameter_estimate for a in got]} if n_pe else {})})
 
 
-def _topic_order(topics) -> list:
-    return sorted(topics, key=lambda t: t == itf.JOINT_STATES)    # the recorder's order
-
-
 def record_bag(path: Path, run: Lockstep, topics, recorder: Optional[dict] = None) -> dict:
     """The run's bag, as the recorder writes it in lockstep (log time = the
     sim stamp), through the recorder's BagWriter with the recorder's settings
     (``recorder``: its resolved parameters; storage, compression, reorder
     window) and the QoS the nodes' publishers offer; the count per topic."""
-    order = _topic_order(topics)
-    raws = {t: iter(_encoded(run, t)) for t in order}
-    state_topics = [t for t in order if t not in ANSWER_TOPICS]
-    answer_topics = [t for t in order if t in ANSWER_TOPICS]
     from .nodes.recorder import build
     rec = build({**load_parameter_defaults('rrp3_sim', 'recorder.yaml'), **(recorder or {}),
                  'bag': str(path), 'topics': list(topics)})
+    order = rec['topics']                    # the recorder's topics, in its order
+    raws = {t: iter(_encoded(run, t)) for t in order}
+    state_topics = [t for t in order if t not in ANSWER_TOPICS]
+    answer_topics = [t for t in order if t in ANSWER_TOPICS]
     qos = [discovered_qos()]
     bag = BagWriter(path, rec['storage'], False, rec['compression'], rec['reorder_window_ns'],
                     qos_of=lambda topic: qos)
     try:
         for t in order:
             bag.add_topic(t, SUITE_TOPICS[t])
-        write = bag.write
+        write = bag.write_ordered          # log times never decrease: no reorder queue
         for s, a in zip(run.states, run.answers):      # log-time order, step by step
             t_ns = s.sec * 1_000_000_000 + s.nanosec
             for t in state_topics:
@@ -258,7 +254,7 @@ def series(run: Lockstep, topics) -> tuple:
 
 def _counts(run: Lockstep, topics) -> dict:
     answered = sum(a is not None for a in run.answers)
-    return {t: answered if t in ANSWER_TOPICS else len(run.states) for t in _topic_order(topics)}
+    return {t: answered if t in ANSWER_TOPICS else len(run.states) for t in topics}
 
 
 # ------------------------------------------------------------------- a run

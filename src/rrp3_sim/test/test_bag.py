@@ -178,3 +178,66 @@ def test_bad_compression_is_refused_with_the_reason(tmp_path):
         BagWriter(tmp_path / 'b', compression='gzip')
     with pytest.raises(BagError, match='sqlite3 use compression none'):
         BagWriter(tmp_path / 'c', storage='sqlite3', compression='zstd')
+
+
+@pytest.mark.parametrize('compression', ['none', 'zstd'])
+def test_the_direct_message_path_writes_the_file_add_message_writes(tmp_path, monkeypatch,
+                                                                     compression):
+    """_Mcap writes a message without mcap's Writer.add_message (the fast
+    mode's bag is dominated by it): the file must be the same, byte for byte,
+    over several chunks and out-of-order log times."""
+    import rrp3_sim.bag as bagmod
+    ts = typestore()
+    F64 = ts.types['std_msgs/msg/Float64MultiArray']
+    MultiArrayLayout = ts.types['std_msgs/msg/MultiArrayLayout']
+    rng = np.random.default_rng(3)
+
+    def write(d):
+        w = BagWriter(d, 'mcap', compression=compression, reorder_window_ns=0,
+                      qos_of=lambda t: [_RELIABLE_QOS])
+        w.add_topic('/a', 'std_msgs/msg/Float64MultiArray')
+        w.add_topic('/b', 'std_msgs/msg/Float64MultiArray')
+        for k in range(8000):        # ~2 MB: more than one chunk
+            t = 10**9 + k * 1_000_000 - (3_000_000 if k % 97 == 0 else 0)
+            w.write('/a' if k % 3 else '/b', t, ts.serialize_cdr(
+                F64(MultiArrayLayout([], 0), rng.normal(size=5 + k % 40)),
+                'std_msgs/msg/Float64MultiArray'))
+        w.close()
+        (f,) = d.glob('*.mcap')
+        return f.read_bytes()
+    direct = write(tmp_path / 'direct' / 'bag')    # the same name: it is in the metadata
+    calls = []
+    real = bagmod._direct_writer
+    monkeypatch.setattr(bagmod, '_direct_writer', lambda w: calls.append(real(w)) or None)
+    rng = np.random.default_rng(3)
+    public = write(tmp_path / 'public' / 'bag')
+    assert calls and calls[0] is not None, 'the direct path is not in use'
+    assert direct == public
+    _, summary, _ = check_mcap(tmp_path / 'direct' / 'bag' / 'bag_0.mcap')
+    assert len(summary.chunk_indexes) > 1
+
+
+def test_write_ordered_writes_the_file_write_writes(tmp_path):
+    """The fast mode's in-order path gives the file of the reorder queue."""
+    ts = typestore()
+    F64 = ts.types['std_msgs/msg/Float64MultiArray']
+    layout = ts.types['std_msgs/msg/MultiArrayLayout']([], 0)
+    msgs = [('/a' if k % 2 else '/b', 5_000_000 * (k // 3),
+             ts.serialize_cdr(F64(layout, np.arange(k % 7, dtype=float)),
+                              'std_msgs/msg/Float64MultiArray')) for k in range(3000)]
+
+    def write(d, ordered):
+        w = BagWriter(d, 'mcap', qos_of=lambda t: [_RELIABLE_QOS])
+        w.add_topic('/a', 'std_msgs/msg/Float64MultiArray')
+        w.add_topic('/b', 'std_msgs/msg/Float64MultiArray')
+        for topic, t, raw in msgs:
+            (w.write_ordered if ordered else w.write)(topic, t, raw)
+        w.close()
+        return (d / 'bag_0.mcap').read_bytes(), (d / 'metadata.yaml').read_text(), w.written
+    assert write(tmp_path / 'q' / 'bag', False) == write(tmp_path / 'o' / 'bag', True)
+    w = BagWriter(tmp_path / 'late' / 'bag', 'mcap')
+    w.add_topic('/a', 'std_msgs/msg/Float64MultiArray')
+    w.write_ordered('/a', 10, msgs[0][2])
+    with pytest.raises(BagError, match='non-decreasing'):
+        w.write_ordered('/a', 9, msgs[0][2])
+    w.close()

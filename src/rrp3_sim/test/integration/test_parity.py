@@ -12,6 +12,7 @@ both sides): each runs 0.2 s, or to 0.1 s past its first contact with the
 wall (found by a fast run), so that the contact code is compared too.
 Up to three ROS runs go at once (their start-up waits overlap).
 """
+import json
 import os
 import signal
 import subprocess
@@ -61,6 +62,11 @@ def shortened(tmp: Path, path: Path) -> Path:
     contact = next((k for k, s in enumerate(run.states) if any(s.force)), None)
     doc = yaml.safe_load(path.read_text())
     doc['duration'] = 0.2 if contact is None else round(contact * 1e-3 + 0.1, 3)
+    # The whole run within the recorder's reorder window (both sides): a
+    # recorder lagging behind on one topic under load (three runs at once on
+    # two cores) then still writes every message at its own stamp, not
+    # clamped to a later log time (counted as late; checked below).
+    doc['recorder'] = {**(doc.get('recorder') or {}), 'reorder_window': 60.0}
     p = tmp / path.name
     p.write_text(yaml.safe_dump(doc))
     return p
@@ -121,6 +127,9 @@ def test_fast_bag_equals_ros_bag_for_every_shipped_scenario(tmp_path):
         m = fast.run(load_scenario(s), out / 'fast', figures=False)
         assert m['status'] == 'ok', (s.stem, m)
         ros, ours = read_with_mcap(out / 'ros' / 'bag'), read_with_mcap(out / 'fast' / 'bag')
+        late = json.loads((out / 'ros' / 'recorder_stats.json').read_text())['late']
+        if any(late.values()):
+            problems.append(f'{s.stem}: the ROS recorder wrote late messages {late}')
         steps = round(yaml.safe_load(s.read_text())['duration'] * 1000)
         if {t: len(v) for t, v in ros.items()} != {t: steps + 1 for t in ros}:
             problems.append(f'{s.stem}: the ROS bag is incomplete: '
