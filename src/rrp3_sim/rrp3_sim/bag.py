@@ -113,7 +113,7 @@ class _Topic:
     typename: str
     trim: Optional[bool] = None       #: drop rclpy's trailing padding; unknown until the first message
     channel: Optional[object] = None  #: the storage's channel/connection, made at the first write
-    qos: Sequence[Qos] = ()
+    qos: Optional[Sequence[Qos]] = None   #: asked at the first message received
 
 
 #: The mcap versions whose Writer.add_message _direct_writer reproduces.
@@ -246,7 +246,9 @@ class BagWriter:
     """A rosbag2 bag being written: one topic per add_topic, one write per message.
 
     qos_of(topic) -> the offered QoS profiles of the topic's publishers, asked
-    when its first message is written (or at close for a topic that had none).
+    when its first message arrives (write), while its publishers are surely
+    on the graph, even if the reorder window holds the message back until
+    after they are gone (or at close for a topic that had none).
     reorder_window_ns: how long (in log time) a message may wait for earlier ones.
     """
 
@@ -297,6 +299,8 @@ class BagWriter:
 
     def _accept(self, topic: str, t_ns: int, raw: bytes) -> tuple:
         t = self._topics[topic]
+        if t.qos is None:
+            t.qos = tuple(self.qos_of(t.name)) if self.qos_of is not None else ()
         if t.trim is None:
             t.trim = cdr_length(t.typename, raw) + 3 < len(raw)
         if t.trim:
@@ -347,7 +351,8 @@ class BagWriter:
         self._end = t_ns
 
     def _open_channel(self, t: _Topic) -> None:
-        t.qos = tuple(self.qos_of(t.name)) if self.qos_of is not None else ()
+        if t.qos is None:
+            t.qos = tuple(self.qos_of(t.name)) if self.qos_of is not None else ()
         t.channel = self._store.channel(t)
 
     def metadata(self) -> dict:

@@ -241,3 +241,25 @@ def test_write_ordered_writes_the_file_write_writes(tmp_path):
     with pytest.raises(BagError, match='non-decreasing'):
         w.write_ordered('/a', 9, msgs[0][2])
     w.close()
+
+
+def test_qos_is_asked_when_the_first_message_arrives_not_when_it_is_flushed(tmp_path):
+    """A reorder window longer than the run holds every message until close,
+    when the recorder's publishers are gone from the graph: the QoS asked at
+    the first write is the one in the bag."""
+    alive = [True]
+    w = BagWriter(tmp_path / 'b', 'mcap', reorder_window_ns=60 * 10**9,
+                  qos_of=lambda t: [_RELIABLE_QOS] if alive[0] else [])
+    w.add_topic('/a', 'std_msgs/msg/Float64MultiArray')
+    ts = typestore()
+    raw = ts.serialize_cdr(ts.types['std_msgs/msg/Float64MultiArray'](
+        ts.types['std_msgs/msg/MultiArrayLayout']([], 0), np.zeros(3)),
+        'std_msgs/msg/Float64MultiArray')
+    for k in range(10):
+        w.write('/a', k * 1_000_000, raw)
+    alive[0] = False                 # the publishers stop before the bag closes
+    w.close()
+    meta = yaml.safe_load((tmp_path / 'b' / 'metadata.yaml').read_text())
+    (topic,) = meta['rosbag2_bagfile_information']['topics_with_message_count']
+    (q,) = topic['topic_metadata']['offered_qos_profiles']
+    assert q['reliability'] == 'reliable' and q['depth'] == 10
