@@ -113,7 +113,8 @@ class _Topic:
     typename: str
     trim: Optional[bool] = None       #: drop rclpy's trailing padding; unknown until the first message
     channel: Optional[object] = None  #: the storage's channel/connection, made at the first write
-    qos: Optional[Sequence[Qos]] = None   #: asked at the first message received
+    qos: Sequence[Qos] = ()           #: asked from the first message on until known
+    asked: int = 0                    #: how often qos_of was asked
 
 
 #: The mcap versions whose Writer.add_message _direct_writer reproduces.
@@ -241,6 +242,10 @@ class _Sqlite3:
         con.close()
 
 
+#: Messages of a topic at which BagWriter asks qos_of again while it answers none.
+QOS_ASKS = 50
+
+
 @dataclass
 class BagWriter:
     """A rosbag2 bag being written: one topic per add_topic, one write per message.
@@ -248,7 +253,9 @@ class BagWriter:
     qos_of(topic) -> the offered QoS profiles of the topic's publishers, asked
     when its first message arrives (write), while its publishers are surely
     on the graph, even if the reorder window holds the message back until
-    after they are gone (or at close for a topic that had none).
+    after they are gone; while the answer is empty (the graph may lag behind
+    the first message) again at the next QOS_ASKS messages and when the
+    topic's channel is made (at close for a topic that had no message).
     reorder_window_ns: how long (in log time) a message may wait for earlier ones.
     """
 
@@ -299,8 +306,8 @@ class BagWriter:
 
     def _accept(self, topic: str, t_ns: int, raw: bytes) -> tuple:
         t = self._topics[topic]
-        if t.qos is None:
-            t.qos = tuple(self.qos_of(t.name)) if self.qos_of is not None else ()
+        if not t.qos and t.asked < QOS_ASKS:
+            self._ask_qos(t)
         if t.trim is None:
             t.trim = cdr_length(t.typename, raw) + 3 < len(raw)
         if t.trim:
@@ -350,9 +357,13 @@ class BagWriter:
             self._start = t_ns
         self._end = t_ns
 
+    def _ask_qos(self, t: _Topic) -> None:
+        t.asked += 1
+        t.qos = tuple(self.qos_of(t.name)) if self.qos_of is not None else ()
+
     def _open_channel(self, t: _Topic) -> None:
-        if t.qos is None:
-            t.qos = tuple(self.qos_of(t.name)) if self.qos_of is not None else ()
+        if not t.qos:
+            self._ask_qos(t)
         t.channel = self._store.channel(t)
 
     def metadata(self) -> dict:

@@ -247,15 +247,18 @@ def test_qos_is_asked_when_the_first_message_arrives_not_when_it_is_flushed(tmp_
     """A reorder window longer than the run holds every message until close,
     when the recorder's publishers are gone from the graph: the QoS asked at
     the first write is the one in the bag."""
-    alive = [True]
-    w = BagWriter(tmp_path / 'b', 'mcap', reorder_window_ns=60 * 10**9,
-                  qos_of=lambda t: [_RELIABLE_QOS] if alive[0] else [])
+    alive = [None]                   # None: the graph does not list the publisher yet
+
+    def qos_of(topic):
+        return [_RELIABLE_QOS] if alive[0] else []
+    w = BagWriter(tmp_path / 'b', 'mcap', reorder_window_ns=60 * 10**9, qos_of=qos_of)
     w.add_topic('/a', 'std_msgs/msg/Float64MultiArray')
     ts = typestore()
     raw = ts.serialize_cdr(ts.types['std_msgs/msg/Float64MultiArray'](
         ts.types['std_msgs/msg/MultiArrayLayout']([], 0), np.zeros(3)),
         'std_msgs/msg/Float64MultiArray')
     for k in range(10):
+        alive[0] = alive[0] or (True if k == 3 else None)     # listed from the 4th message on
         w.write('/a', k * 1_000_000, raw)
     alive[0] = False                 # the publishers stop before the bag closes
     w.close()
