@@ -113,6 +113,26 @@ def test_run_writes_the_outputs_and_its_metrics_are_the_bags(tmp_path):
     assert np.abs(f).max() > 1.0 and np.array_equal(f, fm)
 
 
+def test_an_adaptive_run_on_a_payload_its_estimate_in_the_bag_and_the_metrics(tmp_path):
+    """Issue 10 through the fast mode: the simulator's payload, the
+    controller's believed model, the parameter estimate in the bag and in the
+    metrics (the same from memory as from the bag), its figure."""
+    sc = _scenario(tmp_path, '16_adaptive_payload', duration=0.3)
+    assert sc.simulator['payload_mass'] > 0
+    m = fast.run(sc, tmp_path / 'run')
+    assert m['status'] == 'ok' and 'parameters.png' in m['figures']
+    bag = read_bag(tmp_path / 'run' / 'bag')
+    pe = np.array([s.parameter_estimate for _, s in bag.topics['/controller/state']])
+    assert pe.shape[0] == 301 and pe.shape[1] > 0 and np.any(pe[-1] != pe[0])
+    assert np.allclose(pe[-1], m['parameter_estimate']['final'], rtol=0, atol=1e-6)  # rounded
+    again = analyze_bag(tmp_path / 'run' / 'bag', tmp_path / 'figs', sc)
+    assert {k: m[k] for k in again} == again
+    # A plant without the payload moves otherwise: the simulator carries it.
+    light = fast.simulate(_scenario(tmp_path, '16_adaptive_payload', duration=0.3,
+                                    simulator={'payload_mass': 0.0}))
+    assert light.states[-1].position != fast.simulate(sc).states[-1].position
+
+
 def test_without_bag_and_figures_the_metrics_are_the_same(tmp_path):
     sc = _scenario(tmp_path, '04_operational_inverse_dynamics', duration=0.4)
     full = fast.run(sc, tmp_path / 'a')
