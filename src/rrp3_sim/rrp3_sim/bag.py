@@ -242,10 +242,6 @@ class _Sqlite3:
         con.close()
 
 
-#: Messages of a topic at which BagWriter asks qos_of again while it answers none.
-QOS_ASKS = 50
-
-
 @dataclass
 class BagWriter:
     """A rosbag2 bag being written: one topic per add_topic, one write per message.
@@ -253,9 +249,10 @@ class BagWriter:
     qos_of(topic) -> the offered QoS profiles of the topic's publishers, asked
     when its first message arrives (write), while its publishers are surely
     on the graph, even if the reorder window holds the message back until
-    after they are gone; while the answer is empty (the graph may lag behind
-    the first message) again at the next QOS_ASKS messages and when the
-    topic's channel is made (at close for a topic that had no message).
+    after they are gone; if that answer is empty (the graph may lag behind
+    the first message), again when the topic's channel is made (at close for
+    a topic that had no message). Never per message: a graph query in the
+    recorder's callbacks costs milliseconds under load.
     reorder_window_ns: how long (in log time) a message may wait for earlier ones.
     """
 
@@ -306,7 +303,7 @@ class BagWriter:
 
     def _accept(self, topic: str, t_ns: int, raw: bytes) -> tuple:
         t = self._topics[topic]
-        if not t.qos and t.asked < QOS_ASKS:
+        if t.asked == 0:
             self._ask_qos(t)
         if t.trim is None:
             t.trim = cdr_length(t.typename, raw) + 3 < len(raw)

@@ -247,7 +247,7 @@ def test_qos_is_asked_when_the_first_message_arrives_not_when_it_is_flushed(tmp_
     """A reorder window longer than the run holds every message until close,
     when the recorder's publishers are gone from the graph: the QoS asked at
     the first write is the one in the bag."""
-    alive = [None]                   # None: the graph does not list the publisher yet
+    alive = [True]
 
     def qos_of(topic):
         return [_RELIABLE_QOS] if alive[0] else []
@@ -258,7 +258,6 @@ def test_qos_is_asked_when_the_first_message_arrives_not_when_it_is_flushed(tmp_
         ts.types['std_msgs/msg/MultiArrayLayout']([], 0), np.zeros(3)),
         'std_msgs/msg/Float64MultiArray')
     for k in range(10):
-        alive[0] = alive[0] or (True if k == 3 else None)     # listed from the 4th message on
         w.write('/a', k * 1_000_000, raw)
     alive[0] = False                 # the publishers stop before the bag closes
     w.close()
@@ -266,3 +265,14 @@ def test_qos_is_asked_when_the_first_message_arrives_not_when_it_is_flushed(tmp_
     (topic,) = meta['rosbag2_bagfile_information']['topics_with_message_count']
     (q,) = topic['topic_metadata']['offered_qos_profiles']
     assert q['reliability'] == 'reliable' and q['depth'] == 10
+    # Not listed at the first message (the graph lags): asked again at the
+    # channel's making, here the first flush while the publisher is up.
+    late = [0]
+    w = BagWriter(tmp_path / 'c', 'mcap', reorder_window_ns=0,
+                  qos_of=lambda t: [_RELIABLE_QOS] if late[0] else late.__setitem__(0, 1) or [])
+    w.add_topic('/a', 'std_msgs/msg/Float64MultiArray')
+    w.write('/a', 0, raw)
+    w.close()
+    meta = yaml.safe_load((tmp_path / 'c' / 'metadata.yaml').read_text())
+    (topic,) = meta['rosbag2_bagfile_information']['topics_with_message_count']
+    assert len(topic['topic_metadata']['offered_qos_profiles']) == 1

@@ -80,7 +80,10 @@ def _ros_value(v) -> str:
     if isinstance(v, bool):
         return 'true' if v else 'false'
     if isinstance(v, (list, tuple, np.ndarray)):
-        return '[' + ','.join(_ros_value(x) for x in v) + ']'
+        # Strings quoted: [''] must stay a list of one empty string (unquoted,
+        # -p x:=[] is an empty array, which rclpy types as no value).
+        return '[' + ','.join(f"'{x}'" if isinstance(x, str) else _ros_value(x)
+                              for x in v) + ']'
     if isinstance(v, float):
         return repr(float(v))          # np.float64's repr is 'np.float64(...)'
     return str(v)

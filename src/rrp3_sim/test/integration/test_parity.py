@@ -26,7 +26,7 @@ from rrp3_sim import fast
 from rrp3_sim.processes import executable
 from rrp3_sim.scenario import load_scenario, shipped_scenarios
 
-PARALLEL = 3
+PARALLEL = 2          # the recorder's graph must list each publisher by the run's end
 RUN_TIMEOUT_S = 240.0
 
 
