@@ -87,10 +87,10 @@ def _resolve_simulator(path: Path, given: dict) -> dict:
     defaults = load_parameter_defaults('rrp3_sim', 'simulator.yaml')
     defaults['mode'] = 'lockstep'
     resolved, st = _resolve(path, 'simulator', defaults, given, RUNNER_OWNED, build_settings)
-    from rrp3_controllers.validation import robot_model
+    from .core import simulated_robot
     from .plant import Plant, PlantError
     try:
-        Plant(robot_model(st.robot_file, st.payload_mass), st.step_ns, st.integrator, st.wall, st.q0, st.qd0)
+        Plant(simulated_robot(st), st.step_ns, st.integrator, st.wall, st.q0, st.qd0)
     except (PlantError, OSError, ValueError) as e:
         _fail(path, 'simulator', str(e))
     return resolved
@@ -98,7 +98,7 @@ def _resolve_simulator(path: Path, given: dict) -> dict:
 
 def _resolve_controller(path: Path, given: dict) -> dict:
     from rrp3_controllers.laws import LAWS
-    from rrp3_controllers.validation import robot_model
+    from rrp3_controllers.core import controller_robot
     from rrp3_controllers.node import COMMON_SPECS, LAW_SPECS, node_defaults
 
     flat = flatten(given)
@@ -117,7 +117,7 @@ def _resolve_controller(path: Path, given: dict) -> dict:
     defaults = {k: v for k, v in node_defaults(name).items() if k in allowed}
     resolved = {**defaults, **flat}
     try:
-        law(robot_model(resolved['robot_description_file'], resolved['payload_mass']),
+        law(controller_robot(resolved),
             **{k: resolved[k] for k in law.parameters})
     except ParameterValueError as e:
         _fail(path, 'controller', str(e))
@@ -173,6 +173,20 @@ def load_scenario(path) -> Scenario:
         controller=_resolve_controller(path, doc.get('controller') or {}),
         record=tuple(record),
         recorder=_resolve_recorder(path, doc.get('recorder') or {}))
+
+
+def empty_output_dir(out: Path, overwrite: bool, error: type = ScenarioError) -> Path:
+    """out as an empty directory for a run's outputs: an existing one that is
+    not empty is refused with `error` (cleared with overwrite)."""
+    out = Path(out)
+    if out.exists() and any(out.iterdir()):
+        if not overwrite:
+            raise error(f'{out} exists and is not empty; refusing to overwrite it '
+                        '(use --overwrite or another --out)')
+        import shutil
+        shutil.rmtree(out)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
 
 
 def params_file(node_params: dict) -> str:

@@ -51,7 +51,7 @@ def _say(msg: str) -> None:
 
 # ------------------------------------------------------------------ one run
 def _run_fast(scenario, out: Path, bags: bool) -> dict:
-    """One run in fast mode (issue 11 part 1: rrp3_sim.fast)."""
+    """One run in fast mode (rrp3_sim.fast: the nodes' stepping code in one process)."""
     from .fast import run as fast_run
     return fast_run(scenario, out, write_bag=bags, figures=True)
 
@@ -398,13 +398,6 @@ def main(argv=None) -> int:
     if not path.exists():
         named = [p for p in shipped_sweeps() if p.stem == args.sweep]
         path = named[0] if named else path
-    if not args.ros:
-        try:
-            import rrp3_sim.fast  # noqa: F401 - the fast mode, issue 11 part 1
-        except ImportError:
-            print('[sweep] error: the fast mode (rrp3_sim.fast) is not in this build; '
-                  'use --ros to run each as a ROS experiment', file=sys.stderr)
-            return 2
     try:
         sweep = load_sweep(path)
         out = args.out or Path('runs') / f'sweep_{path.stem}'

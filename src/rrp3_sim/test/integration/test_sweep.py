@@ -1,6 +1,6 @@
-"""The sweep command end to end on Dask: a local cluster and a real dask scheduler
-+ worker, each run a full ROS experiment (--ros); results.csv against theory;
-resuming. (With the fast mode merged, the same tests run without --ros.)"""
+"""The sweep command end to end on Dask: a local cluster running fast-mode runs
+(results.csv against theory, resuming), and a real dask scheduler + worker
+running each as a full ROS experiment (--ros)."""
 import csv
 import json
 import os
@@ -56,9 +56,9 @@ def grid_sweep(tmp_path_factory):
     out = d / 'out'
     # 9 ROS experiments on 2 workers: ~2 min on an idle machine, 100-170 s per
     # run under with-load beside other jobs (analysis and figures included).
-    signal_timeout(1200)
+    signal_timeout(600)
     try:
-        rows = run_sweep(sweep, out, ros=True, workers=2)
+        rows = run_sweep(sweep, out, workers=2)
     finally:
         signal_timeout(0)
     return sweep, out, rows
@@ -112,7 +112,7 @@ def test_rerunning_skips_finished_runs_and_redoes_an_unfinished_one(grid_sweep, 
     (out / 'runs' / '0004' / 'result.json').unlink()
     (out / 'runs' / '0004' / 'metrics.json').write_text('partial')
     capfd.readouterr()
-    rows = run_sweep(sweep, out, ros=True, workers=1)
+    rows = run_sweep(sweep, out, workers=1)
     err = capfd.readouterr().err
     assert '9 runs of force_inner_position_p (8 already finished, 1 to run)' in err, err
     after = {p.parent.name: p.stat().st_mtime_ns for p in (out / 'runs').glob('*/result.json')}
@@ -121,7 +121,7 @@ def test_rerunning_skips_finished_runs_and_redoes_an_unfinished_one(grid_sweep, 
     assert json.loads((out / 'runs' / '0004' / 'metrics.json').read_text())['scenario']
     # Nothing left to run: no cluster is started at all.
     capfd.readouterr()
-    run_sweep(sweep, out, ros=True, workers=1)
+    run_sweep(sweep, out, workers=1)
     err = capfd.readouterr().err
     assert '(9 already finished, 0 to run)' in err and 'dask:' not in err, err
 
