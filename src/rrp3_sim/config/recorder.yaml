@@ -9,4 +9,4 @@
     overwrite: false
     stats_file: ""       # JSON with received/written counts; "" = none
     compression: none    # MCAP chunk compression: none | zstd | lz4
-    reorder_window: 0.1  # s of log time a message waits for earlier ones
+    reorder_window: 2.0  # s of log time a message waits for earlier ones (a lagging recorder under load)

@@ -260,7 +260,7 @@ class BagWriter:
     storage: str = 'mcap'
     overwrite: bool = False
     compression: str = 'none'
-    reorder_window_ns: int = 100_000_000
+    reorder_window_ns: int = 2_000_000_000
     qos_of: Optional[Callable[[str], Sequence[Qos]]] = None
     written: dict = field(default_factory=dict)    #: topic -> messages accepted
     late: dict = field(default_factory=dict)       #: topic -> written later than the window allowed

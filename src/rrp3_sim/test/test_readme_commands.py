@@ -105,6 +105,27 @@ def test_the_readme_has_the_commands_this_test_knows():
     assert {'make', 'experiment', 'analyze', 'controller', 'simulator', 'ros2'} <= words
 
 
+def check_sweep_command(args: list[str]) -> None:
+    """A sweep command: its options are the sweep's; a shipped sweep it names loads
+    (a placeholder like my_sweep.yaml stands for the user's own file)."""
+    from rrp3_sim.sweep import shipped_sweeps
+    from rrp3_sim.sweepfile import load_sweep
+    r = subprocess.run([executable('sweep'), *(args if args == ['--list'] else ['--help'])],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stdout + r.stderr
+    if args == ['--list']:
+        assert 'force_p_kf_stiffness' in r.stdout, r.stdout
+        return
+    for a in args:
+        if a.startswith('--'):
+            assert a in r.stdout, f'sweep has no option {a}'
+    shipped = {p.stem: p for p in shipped_sweeps()}
+    if args[0] in shipped:
+        load_sweep(shipped[args[0]])
+    else:
+        assert args[0].endswith('.yaml'), args
+
+
 @pytest.mark.parametrize('cmd', commands(), ids=lambda c: ' '.join(c)[:60])
 def test_readme_command(cmd, tmp_path):
     ours = suite_command(cmd)
@@ -128,6 +149,8 @@ def test_readme_command(cmd, tmp_path):
                     pytest.fail(f'{" ".join(cmd)}: {e}')
         elif exe == 'analyze':
             assert len(args) == 1 and not args[0].startswith('-'), cmd
+        elif exe == 'sweep':
+            check_sweep_command(args)
         return
     if cmd[0] == 'make':
         assert cmd[1] in makefile_targets(), cmd

@@ -24,7 +24,7 @@ def sweep_file(tmp_path, **doc):
 
 @pytest.mark.parametrize('doc, key, expected', [
     ({'grid': GRID, 'grdi': {}}, 'grdi', 'unknown key; expected one of figures, grid, random, scenario'),
-    ({'scenario': 'no_such_scenario', 'grid': GRID}, 'scenario', 'neither a file nor a shipped'),
+    ({'scenario': 'no_such_scenario', 'grid': GRID}, 'scenario', 'no such file, nor a shipped scenario'),
     ({'grid': {'controller.kff': [1.0]}}, 'grid.controller.kff', "no parameter 'kff'; expected one of"),
     ({'grid': {'wall.stiffness': [1.0]}}, 'grid.wall.stiffness', 'expected duration, simulator.<parameter>'),
     ({'grid': {'controller.kf.3': [1.0]}}, 'grid.controller.kf.3', 'controller.kf has 3 elements, no index 3'),
