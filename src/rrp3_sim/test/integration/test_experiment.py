@@ -191,23 +191,31 @@ def test_rerun_gives_identical_message_content(ros, tmp_path):
         assert a[topic] == b[topic], topic
 
 
+def start_long_run(ros, tmp_path: Path, out: Path, stdout) -> subprocess.Popen:
+    """`experiment` of a 60 s scenario into out, in its own session."""
+    return subprocess.Popen([executable('experiment'), str(short_scenario(tmp_path, 60.0)),
+                             '--out', str(out), '--no-analysis'], env=ros.env, stdout=stdout,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+
+
+def wait_until_stepping(proc: subprocess.Popen, out: Path, timeout: float = 60.0) -> None:
+    """Until the run's simulator says it is stepping (discovery can take a few
+    seconds on a busy machine), or the runner exits, or timeout."""
+    sim_log = out / 'logs' / 'simulator.log'
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and proc.poll() is None and not (
+            sim_log.exists() and 'stepping' in sim_log.read_text(errors='replace')):
+        time.sleep(0.1)
+
+
 @pytest.mark.timeout(120)
 def test_sigint_mid_run_leaves_a_readable_bag_and_no_orphans(ros, tmp_path):
     from rrp3_sim.bag import read_bag
     out = tmp_path / 'run'
-    proc = subprocess.Popen([executable('experiment'), str(short_scenario(tmp_path, 60.0)),
-                             '--out', str(out), '--no-analysis'], env=ros.env,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True)
+    proc = start_long_run(ros, tmp_path, out, subprocess.PIPE)
     try:
-        # Wait until it is well into the run: stepping (discovery can take a
-        # few seconds on a busy machine), then one more second.
-        sim_log = out / 'logs' / 'simulator.log'
-        end = time.monotonic() + 60
-        while time.monotonic() < end and proc.poll() is None and not (
-                sim_log.exists() and 'stepping' in sim_log.read_text(errors='replace')):
-            time.sleep(0.1)
-        time.sleep(1.0)
+        wait_until_stepping(proc, out)
+        time.sleep(1.0)                       # well into the run
         assert proc.poll() is None
         os.killpg(proc.pid, signal.SIGINT)
         try:
@@ -245,16 +253,9 @@ def test_a_runner_killed_outright_leaves_no_orphans_and_a_readable_bag(ros, tmp_
     so nothing keeps publishing in a domain that the next run leases."""
     from rrp3_sim.bag import read_bag
     out = tmp_path / 'run'
-    proc = subprocess.Popen([executable('experiment'), str(short_scenario(tmp_path, 60.0)),
-                             '--out', str(out), '--no-analysis'], env=ros.env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+    proc = start_long_run(ros, tmp_path, out, subprocess.DEVNULL)
     try:
-        sim_log = out / 'logs' / 'simulator.log'
-        end = time.monotonic() + 60
-        while time.monotonic() < end and proc.poll() is None and not (
-                sim_log.exists() and 'stepping' in sim_log.read_text(errors='replace')):
-            time.sleep(0.1)
+        wait_until_stepping(proc, out)
         assert proc.poll() is None
         assert len([p for p in children_of(out) if p != proc.pid]) == 3   # the three nodes
         os.kill(proc.pid, signal.SIGKILL)          # the runner only, not its children

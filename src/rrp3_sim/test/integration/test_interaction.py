@@ -20,6 +20,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectoryPoint
 
+from rrp3_controllers.laws import LAWS
 from rrp3_description import interfaces as itf
 from rrp3_description import load_robot
 from rrp3_msgs.msg import ControllerState
@@ -49,8 +50,12 @@ def closed_loop(ros, controller: dict, T: float, sim: dict | None = None, timeou
     ctl = ros.start('controller', 'controller', params={
         'expected_subscribers': probe.expected_subscribers(CONTROLLER_LISTENERS), **controller})
     wait_matched(probe, STATE, timeout)      # the probe hears the controller's first state
+    # A force law's controller listens to the wrench too: count it, so that the
+    # simulator also waits for the probe's own wrench subscription.
+    listeners = {**SIMULATOR_LISTENERS, itf.WRENCH: SIMULATOR_LISTENERS[itf.WRENCH] + int(
+        LAWS[controller.get('controller', 'joint_pd_gravity')].needs_force)}
     ros.start('simulator', 'simulator', params={
-        'mode': 'lockstep', 'expected_subscribers': probe.expected_subscribers(SIMULATOR_LISTENERS),
+        'mode': 'lockstep', 'expected_subscribers': probe.expected_subscribers(listeners),
         **(sim or {})})
     wait_sim_time(probe, states, T, timeout)
     return probe, states, ctl
