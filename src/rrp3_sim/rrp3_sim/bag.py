@@ -242,6 +242,11 @@ class _Sqlite3:
         con.close()
 
 
+#: How often a writer asks the graph for a topic's QoS while it has none.
+QOS_ASK_EVERY = 100
+QOS_ASKS = 10
+
+
 @dataclass
 class BagWriter:
     """A rosbag2 bag being written: one topic per add_topic, one write per message.
@@ -303,7 +308,10 @@ class BagWriter:
 
     def _accept(self, topic: str, t_ns: int, raw: bytes) -> tuple:
         t = self._topics[topic]
-        if t.asked == 0:
+        # At the first message, and while the graph still lists no publisher
+        # (it can lag behind the first messages on a busy machine), again every
+        # QOS_ASK_EVERY messages, QOS_ASKS times at most: never per message.
+        if not t.qos and t.asked < QOS_ASKS and self.written[topic] % QOS_ASK_EVERY == 0:
             self._ask_qos(t)
         if t.trim is None:
             t.trim = cdr_length(t.typename, raw) + 3 < len(raw)
