@@ -501,6 +501,9 @@ def main() -> int:
     ap.add_argument('--quick', action='store_true', help='shorter runs (a smoke run)')
     ap.add_argument('--no-profile', action='store_true', help='skip the miss analysis')
     ap.add_argument('--skip-dds', action='store_true', help='only the in-process parts (a)-(c)')
+    ap.add_argument('--dds-only', action='store_true',
+                    help='only the parts over DDS (d), (e) (with a short (a) for the plant figure)')
+    ap.add_argument('--rounds', type=int, help='alternating rounds of (d) (default 3, --quick 1)')
     args = ap.parse_args()
     t_start = time.perf_counter()
     banner('bench_loop: plant, laws, closed loop in one process and over DDS (1 kHz)')
@@ -510,20 +513,22 @@ def main() -> int:
     phase = {}
 
     t = time.perf_counter()
-    pa = plant_alone(robot, 500 if args.quick else 2000, 3 if args.quick else 5)
+    pa = plant_alone(robot, 500 if args.quick or args.dds_only else 2000,
+                     3 if args.quick or args.dds_only else 5)
     v.check('(a) plant RK4 steps/s at 1 kHz', pa['rk4'], TARGET_PLANT, 'steps/s', True)
     v.check('(a) plant semi-implicit Euler steps/s (same target)', pa['semi_implicit_euler'],
             TARGET_PLANT, 'steps/s', True)
     phase['(a) plant'] = time.perf_counter() - t
 
     t = time.perf_counter()
-    setups, skipped = build_laws(robot)
+    setups, skipped = build_laws(robot) if not args.dds_only else ([], [])
     from rrp3_controllers.laws import LAWS
     print(f'laws in rrp3_controllers.laws.LAWS: {", ".join(LAWS)}')
     for name, why in skipped:
         print(f'  SKIPPED {name}: {why}')
     print()
-    lr = laws_table(robot, setups, 300 if args.quick else 1000, 1 if args.quick else 3)
+    lr = (laws_table(robot, setups, 300 if args.quick else 1000, 1 if args.quick else 3)
+          if not args.dds_only else {})
     for name, r in lr.items():
         v.check(f'(b) closed loop RTF, {name}', r['rtf'], TARGET_RTF, 'x real time', True)
     for name, r in lr.items():
@@ -536,7 +541,7 @@ def main() -> int:
         tmp = Path(d)
         if not args.skip_dds:
             t = time.perf_counter()
-            rounds = 1 if args.quick else 3
+            rounds = args.rounds or (1 if args.quick else 3)
             ls_runs, pp_runs = [], []
             for i in range(rounds):      # alternate, so that both see the same machine load
                 try:

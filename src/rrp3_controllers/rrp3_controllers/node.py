@@ -180,9 +180,13 @@ class ControllerNode:
                                    self.params.settings['expected_subscribers'], self.log)
         # The wrench subscription is created first: when a wrench and the
         # JointState of the same step are both waiting, the wrench is taken first.
+        # Both are the control path: served on their own wait set (ControlSpin).
+        self.control_subscriptions = []
         if self.law_cls.needs_force:
-            self.node.create_subscription(WrenchStamped, itf.WRENCH, self._on_wrench, latest)
-        self.node.create_subscription(JointState, itf.JOINT_STATES, self._on_joint_state, latest)
+            self.control_subscriptions.append(self.node.create_subscription(
+                WrenchStamped, itf.WRENCH, self._on_wrench, latest))
+        self.control_subscriptions.append(self.node.create_subscription(
+            JointState, itf.JOINT_STATES, self._on_joint_state, latest))
         self.node.create_subscription(JointTrajectoryPoint, itf.JOINT_REFERENCE,
                                       self._on_joint_reference, qos)
         self.node.create_subscription(PointStamped, itf.POSITION_REFERENCE,
@@ -363,7 +367,8 @@ def main(args=None) -> int:
     argv = sys.argv if args is None else args
     print_help_if_asked(argv, _help)
 
-    return run_node(ControllerNode, lambda c: spin_until_shutdown(c.node), args)
+    return run_node(ControllerNode, lambda c: spin_until_shutdown(
+        c.node, control=c.control_subscriptions), args)
 
 
 if __name__ == '__main__':

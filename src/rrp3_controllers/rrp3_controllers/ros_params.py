@@ -227,6 +227,76 @@ def drain(executor, limit: int = 64) -> None:
             raise handler.exception()
 
 
+#: How often (wall seconds, at most) a ControlSpin also serves the rest of
+#: the node: parameter services, reference topics, /clock, graph events.
+SERVICE_PERIOD_S = 0.01
+
+
+class ControlSpin:
+    """The control path's own wait: a node's control subscriptions in one
+    reused rcl wait set, their messages taken and handed to their callbacks
+    directly; the rest of the node (parameter services, reference topics,
+    the /clock of use_sim_time, publisher events) runs through the executor,
+    without waiting, at least every service_period_s.
+
+    Why: rclpy's executor rebuilds its wait set from every entity of the node
+    (about thirty: parameter and type-description services, subscriptions,
+    events) and makes a timer for each timed spin_once: ~0.5 ms of CPU per
+    message on this machine, for a 1 kHz loop the larger part of its budget
+    (bench/bench_loop.py, (d)). Waiting on the two or three control
+    subscriptions alone costs ~0.07 ms. The order of the subscriptions is the
+    order in which ready ones are taken.
+    """
+
+    def __init__(self, node, executor, subscriptions: Iterable,
+                 service_period_s: float = SERVICE_PERIOD_S) -> None:
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+        from rclpy.subscription import Subscription
+        self._subs = list(subscriptions)
+        # A callback (msg, info) gets the message info too, as the executor gives it.
+        with_info = Subscription.CallbackType.WithMessageInfo
+        self._with_info = {id(s): getattr(s, '_callback_type', None) == with_info
+                           for s in self._subs}
+        self._ws = _rclpy.WaitSet(len(self._subs), 0, 0, 0, 0, 0, node.context.handle)
+        self._executor = executor
+        self._period = service_period_s
+        self._next_service = 0.0
+
+    def spin_once(self, timeout_s: float) -> int:
+        """Serve the rest of the node if it is due; then wait timeout_s at most
+        (less if the next service is due sooner) for a control message, and
+        run the callback of every one that is ready. Returns how many ran."""
+        if not self._subs:             # nothing of its own to wait on: the executor's wait
+            self._executor.spin_once(timeout_sec=max(0.0, timeout_s))
+            return 0
+        now = time.monotonic()
+        if now >= self._next_service:
+            drain(self._executor)
+            now = time.monotonic()
+            self._next_service = now + self._period
+        wait_ns = int(max(0.0, min(timeout_s, self._next_service - now)) * 1e9)
+        ws = self._ws
+        ws.clear_entities()
+        for sub in self._subs:
+            with sub.handle:
+                ws.add_subscription(sub.handle)
+        ws.wait(wait_ns)
+        ready = ws.get_ready_entities('subscription')
+        ran = 0
+        if ready:
+            for sub in self._subs:
+                if sub.handle.pointer in ready:
+                    with sub.handle:
+                        taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                    if taken is not None:
+                        if self._with_info[id(sub)]:
+                            sub.callback(*taken)
+                        else:
+                            sub.callback(taken[0])
+                        ran += 1
+        return ran
+
+
 def flush_publishers(publishers, timeout_s: float) -> None:
     """Wait, timeout_s in all at most, until every reliable subscriber of
     these publishers acknowledged what they published. A stop signal that
@@ -352,12 +422,19 @@ def run_node(make_node: Callable[[], object], spin: Callable[[object], None],
     return code
 
 
-def spin_until_shutdown(node, period_s: float = 0.1) -> None:
+def spin_until_shutdown(node, period_s: float = 0.1, control: Iterable = ()) -> None:
     """Spin node until the context shuts down or a stop signal arrives,
-    waking every period_s at the latest (so that the signal is seen)."""
+    waking every period_s at the latest (so that the signal is seen).
+    ``control``: subscriptions served on their own wait set (ControlSpin)."""
     from rclpy.executors import SingleThreadedExecutor
     ex = SingleThreadedExecutor()
     ex.add_node(node)
+    control = list(control)
+    if control:
+        spin = ControlSpin(node, ex, control)
+        while running():
+            spin.spin_once(period_s)
+        return
     while running():
         ex.spin_once(timeout_sec=period_s)
 

@@ -70,3 +70,41 @@ def test_a_wrong_type_at_start_names_the_parameter_and_the_type(make_node):
     node = make_node(stiffness='stiff')
     with pytest.raises(ParameterValueError, match=r"stiffness must be of type double .*'stiff'"):
         ValidatedParameters(node, DEFAULTS, SPECS, build)
+
+
+def test_control_spin_takes_its_subscriptions_and_serves_the_rest_of_the_node(make_node):
+    """ControlSpin: the control subscriptions on their own wait set, every
+    message to its callback in order; the node's other entities still run
+    (through the executor, every service period)."""
+    import time
+    from rclpy.executors import SingleThreadedExecutor
+    from std_msgs.msg import Float64
+    from rrp3_controllers.ros_params import ControlSpin
+    node = make_node()
+    got = {'control': [], 'other': []}
+    ctl = node.create_subscription(Float64, '/cs_control',
+                                   lambda m: got['control'].append(m.data), 1)
+    node.create_subscription(Float64, '/cs_other', lambda m: got['other'].append(m.data), 10)
+    pub_c = node.create_publisher(Float64, '/cs_control', 10)
+    pub_o = node.create_publisher(Float64, '/cs_other', 10)
+    ex = SingleThreadedExecutor(context=node.context)
+    ex.add_node(node)
+    spin = ControlSpin(node, ex, [ctl], service_period_s=0.01)
+
+    def until(cond, what):
+        end = time.monotonic() + 10.0
+        while not cond():
+            assert time.monotonic() < end, f'timed out waiting for {what}'
+            spin.spin_once(0.05)
+    until(lambda: pub_c.get_subscription_count() >= 1 and pub_o.get_subscription_count() >= 1,
+          'matching')
+    for i in range(5):            # one at a time: depth 1 keeps only the latest
+        pub_c.publish(Float64(data=float(i)))
+        until(lambda: len(got['control']) == i + 1, f'control message {i}')
+    assert got['control'] == [0.0, 1.0, 2.0, 3.0, 4.0]
+    pub_o.publish(Float64(data=7.0))
+    until(lambda: got['other'], 'the other subscription')
+    assert got['other'] == [7.0]
+    t0 = time.monotonic()
+    assert spin.spin_once(0.05) == 0          # nothing to take: back after the timeout
+    assert time.monotonic() - t0 < 2.0

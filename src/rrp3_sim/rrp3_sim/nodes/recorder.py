@@ -32,7 +32,8 @@ from pathlib import Path
 from typing import Optional
 
 from rrp3_controllers import validation as v
-from rrp3_controllers.ros_params import (ParamSpec, ValidatedParameters, final_log, help_text,
+from rrp3_controllers.ros_params import (ControlSpin, ParamSpec, ValidatedParameters, final_log,
+                                         help_text,
                                          install_stop_signals, print_help_if_asked,
                                          stop_requested)
 from rrp3_controllers.validation import ParameterValueError
@@ -160,6 +161,7 @@ class RecorderNode:
         # Deep reliable history: the recorder wants every message (the nodes'
         # expected_subscribers make a run wait until it is matched).
         qos = QoSProfile(depth=itf.PUBLISHER_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+        self.subscriptions: list = []           # served on their own wait set (ControlSpin)
         for topic in s['topics']:
             typename = self._typename(topic)
             if typename is None:
@@ -209,6 +211,7 @@ class RecorderNode:
             while (got := take(cls, True)) is not None:
                 handle(*got)
         sub = self.node.create_subscription(cls, topic, burst, qos, raw=True)
+        self.subscriptions.append(sub)
 
     def _handler(self, topic: str, typename: str):
         stamp_of = _stamp_reader(typename)
@@ -303,9 +306,12 @@ def main(args=None) -> int:
         rec = RecorderNode()
         ex = SingleThreadedExecutor()
         ex.add_node(rec.node)
+        # The recorded topics on their own wait set, the rest (parameters,
+        # events) through the executor: README, "Interfaces".
+        spin = ControlSpin(rec.node, ex, rec.subscriptions)
         last_report = time.monotonic()
         while not stop_requested():
-            ex.spin_once(timeout_sec=0.1)
+            spin.spin_once(0.1)
             now = time.monotonic()
             if now - last_report >= PROGRESS_S:
                 last_report = now
@@ -324,7 +330,7 @@ def main(args=None) -> int:
             if now - last_report >= 1.0:
                 last_report = now
                 rec.log.info('draining after the stop signal: ' + rec.progress())
-            ex.spin_once(timeout_sec=0.05)
+            spin.spin_once(0.05)
     except ParameterValueError as e:
         print(f'[ERROR] invalid parameter: {e}', file=sys.stderr, flush=True)
         code = 2

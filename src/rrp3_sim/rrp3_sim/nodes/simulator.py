@@ -25,8 +25,8 @@ from typing import Optional
 import numpy as np
 
 from rrp3_controllers import validation as v
-from rrp3_controllers.ros_params import (ParamSpec, SubscriberGate, ValidatedParameters, drain,
-                                         final_log, flush_publishers, help_text,
+from rrp3_controllers.ros_params import (ControlSpin, ParamSpec, SubscriberGate,
+                                         ValidatedParameters, final_log, flush_publishers, help_text,
                                          hot_publisher_events, parse_expected_subscribers,
                                          print_help_if_asked, publisher_qos, run_node,
                                          running)
@@ -333,6 +333,9 @@ class SimulatorNode:
         self.fresh = False
 
     def run(self, executor) -> None:
+        # The command subscription on its own wait set: the rest of the node
+        # is served every ros_params.SERVICE_PERIOD_S (README, "Lockstep protocol").
+        self.spin = ControlSpin(self.node, executor, [self.sub_cmd])
         if self.params.settings.mode == 'lockstep':
             self._run_lockstep(executor)
         else:
@@ -384,9 +387,9 @@ class SimulatorNode:
             last = start
             self.publish()
             next_t += period
-            drain(executor)            # late or not: everything pending, the newest command wins
+            self.spin.spin_once(0.0)   # late or not: the newest command (depth 1) wins
             while (remaining := next_t - time.perf_counter_ns()) > 0:
-                executor.spin_once(timeout_sec=remaining * 1e-9)
+                self.spin.spin_once(remaining * 1e-9)
             u, now_safe = self._realtime_effort(safe)
             if now_safe and not safe:
                 self.safe_episodes += 1
@@ -422,7 +425,7 @@ class SimulatorNode:
             if now >= next_republish:
                 self.publish()        # the same state again: nobody may have heard it
                 next_republish = now + republish_s
-            executor.spin_once(timeout_sec=min(deadline, next_republish) - now)
+            self.spin.spin_once(min(deadline, next_republish) - now)
         return True
 
     def _run_lockstep(self, executor) -> None:
@@ -460,7 +463,7 @@ class SimulatorNode:
             if s.real_time_factor > 0.0:
                 pace_t += int(self.plant.step_ns / s.real_time_factor)
                 while time.perf_counter_ns() < pace_t:
-                    executor.spin_once(timeout_sec=(pace_t - time.perf_counter_ns()) * 1e-9)
+                    self.spin.spin_once((pace_t - time.perf_counter_ns()) * 1e-9)
             self.awaiting_ns, self.answered = self.plant.t_ns, False
             self.publish()
             timeout = self.plant.h if silent else s.lockstep_timeout
