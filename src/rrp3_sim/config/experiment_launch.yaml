@@ -3,15 +3,11 @@
 # config/controller.yaml, config/recorder.yaml). Write your own with the same
 # sections, or /** for parameters common to all.
 #
-# expected_subscribers (README, "Lockstep protocol"): the run starts only once
-# the controller and the recorder (record:=true, which records every topic)
-# are matched, so the bag holds it from t = 0. With record:=false, pass a
-# params_file without the recorder in these counts (or the nodes wait, saying
-# for which topics).
+# expected_subscribers (README, "Lockstep protocol") are not set here: the
+# launch sets them on the simulator and the controller from what it starts
+# (the controller, the simulator, and the recorder with record:=true, which
+# records every topic), so the bag holds the run from t = 0 and record:=false
+# does not wait for a recorder.
 simulator:
   ros__parameters:
     mode: realtime
-    expected_subscribers: ["/joint_states=2", "/ft_sensor/wrench=1", "/ee_pose=1", "/clock=2"]
-controller:
-  ros__parameters:
-    expected_subscribers: ["/effort_controller/commands=2", "/controller/state=1"]

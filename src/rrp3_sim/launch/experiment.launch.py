@@ -16,6 +16,9 @@ Arguments:
   record        start the recorder (default true)
   rviz          also start robot_state_publisher and RViz with the URDF (default false)
 
+The simulator's and the controller's expected_subscribers (README, "Lockstep
+protocol") are set from what the launch starts: the controller, the simulator
+and, with record:=true, the recorder; they replace the params file's.
 The launch ends when the simulator exits (at its end_time, or on an error).
 For the report's scenarios with analysis, use `ros2 run rrp3_sim experiment`.
 """
@@ -26,7 +29,7 @@ from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
-from rrp3_sim.launch_args import flag, given_parameters
+from rrp3_sim.launch_args import expected_subscribers, flag, given_parameters
 
 ARGUMENTS = (
     ('controller', 'joint_pd_gravity', 'The control law (controller --help lists them).'),
@@ -50,11 +53,23 @@ def _nodes(context):
     args = {n: LaunchConfiguration(n).perform(context) for n, _, _ in ARGUMENTS}
     params_file = args['params_file']
     use_sim_time = flag('use_sim_time', args['use_sim_time'])
-    nodes = [Node(package='rrp3_controllers', executable='controller', name='controller',
-                  output='screen', parameters=[
-                      params_file, {'controller': args['controller'], 'use_sim_time': use_sim_time},
-                      given_parameters(args, ['q_desired', 'x_desired'])])]
-    if flag('record', args['record']):
+    record = flag('record', args['record'])
+    expected = expected_subscribers(record, use_sim_time)
+    share = FindPackageShare('rrp3_sim')
+    nodes = [
+        # The simulator first (it checks rviz:=true before anything starts);
+        # its exit ends the launch.
+        IncludeLaunchDescription(
+            PythonLaunchDescriptionSource(PathJoinSubstitution([share, 'launch', 'sim.launch.py'])),
+            launch_arguments={'params_file': params_file, 'mode': args['mode'],
+                              'rviz': args['rviz'],
+                              'expected_subscribers': str(expected['simulator'])}.items()),
+        Node(package='rrp3_controllers', executable='controller', name='controller',
+             output='screen', parameters=[
+                 params_file, {'controller': args['controller'], 'use_sim_time': use_sim_time,
+                               'expected_subscribers': expected['controller']},
+                 given_parameters(args, ['q_desired', 'x_desired'])])]
+    if record:
         nodes.append(Node(package='rrp3_sim', executable='recorder', name='recorder',
                           output='screen', parameters=[
                               params_file, {'use_sim_time': use_sim_time},
@@ -68,11 +83,5 @@ def generate_launch_description():
     return LaunchDescription([
         *[DeclareLaunchArgument(n, default_value=defaults.get(n, d), description=desc)
           for n, d, desc in ARGUMENTS],
-        # The simulator first (it checks rviz:=true before anything starts);
-        # its exit ends the launch.
-        IncludeLaunchDescription(
-            PythonLaunchDescriptionSource(PathJoinSubstitution([share, 'launch', 'sim.launch.py'])),
-            launch_arguments={n: LaunchConfiguration(n)
-                              for n in ('params_file', 'mode', 'rviz')}.items()),
         OpaqueFunction(function=_nodes),
     ])

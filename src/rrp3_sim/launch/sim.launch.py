@@ -1,9 +1,12 @@
 """The simulator alone:
-    ros2 launch rrp3_sim sim.launch.py [params_file:=F] [mode:=lockstep] [rviz:=true]
+    ros2 launch rrp3_sim sim.launch.py [params_file:=F] [mode:=lockstep] [rviz:=true] \
+        [expected_subscribers:=[/joint_states=2]]
 
 Arguments:
   params_file  a simulator params file (default: the packaged defaults)
   mode         realtime or lockstep; empty (default) = the params file's
+  expected_subscribers  the start guarantee's counts, a list of TOPIC=N
+               (README, "Lockstep protocol"); empty (default) = the params file's
   rviz         also start robot_state_publisher with the URDF, and RViz
                (default false); checked before anything starts
 
@@ -26,11 +29,12 @@ from rrp3_sim.launch_args import check_rviz, flag, given_parameters
 
 
 def _nodes(context):
-    args = {n: LaunchConfiguration(n).perform(context) for n in ('mode', 'rviz')}
+    args = {n: LaunchConfiguration(n).perform(context)
+            for n in ('mode', 'rviz', 'expected_subscribers')}
     rviz = flag('rviz', args['rviz'])
     check_rviz(rviz)
     sim = Node(package='rrp3_sim', executable='simulator', name='simulator', output='screen',
-               parameters=[LaunchConfiguration('params_file'), given_parameters(args, ['mode'])])
+               parameters=[LaunchConfiguration('params_file'), given_parameters(args, ['mode', 'expected_subscribers'])])
     actions = [sim, RegisterEventHandler(OnProcessExit(target_action=sim, on_exit=[
         EmitEvent(event=Shutdown(reason='the simulator exited'))]))]
     if rviz:
@@ -54,6 +58,9 @@ def generate_launch_description():
             description='Simulator parameters (a ROS 2 params file).'),
         DeclareLaunchArgument('mode', default_value='',
                               description='realtime or lockstep; empty = the params file\'s.'),
+        DeclareLaunchArgument('expected_subscribers', default_value='',
+                              description='The start guarantee: a list of TOPIC=N, e.g. '
+                              '[/joint_states=2]; empty = the params file\'s.'),
         DeclareLaunchArgument('rviz', default_value='false',
                               description='Also start robot_state_publisher with the URDF, and '
                               'RViz (both must be installed; checked before anything starts).'),

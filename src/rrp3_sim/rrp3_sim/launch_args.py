@@ -40,6 +40,19 @@ def given_parameters(args: dict, names: Iterable[str]) -> dict:
     return out
 
 
+def expected_subscribers(record: bool, use_sim_time: bool) -> dict:
+    """The expected_subscribers (README, "Lockstep protocol") of the experiment
+    launch's simulator and controller, from whom the launch starts: the
+    controller (on /joint_states, and on /clock when it follows it), the
+    simulator (on the commands) and, with record, the recorder (on every
+    topic). Entries whose count is 0 are left out."""
+    r, c = int(record), int(use_sim_time)
+    sim = {'/joint_states': 1 + r, '/ft_sensor/wrench': r, '/ee_pose': r, '/clock': r + c}
+    ctl = {'/effort_controller/commands': 1 + r, '/controller/state': r}
+    return {node: [f'{t}={n}' for t, n in counts.items() if n > 0]
+            for node, counts in (('simulator', sim), ('controller', ctl))}
+
+
 def missing_packages(packages: Iterable[str]) -> list[str]:
     """The packages not found in the ament index (as `ros2 run` would not find them)."""
     from ament_index_python.packages import PackageNotFoundError, get_package_prefix

@@ -43,7 +43,7 @@ def test_every_launch_argument_is_described_and_documented():
     assert {'controller', 'params_file', 'use_sim_time', 'rviz', 'bag', 'record',
             'mode', 'q_desired', 'x_desired'} == set(experiment)
     sim = declared_arguments(PKG / 'launch' / 'sim.launch.py')
-    assert {'params_file', 'mode', 'rviz'} == set(sim)
+    assert {'params_file', 'mode', 'rviz', 'expected_subscribers'} == set(sim)
     for path, args in (('experiment.launch.py', experiment), ('sim.launch.py', sim)):
         doc = ast.get_docstring(ast.parse((PKG / 'launch' / path).read_text()))
         for name, desc in args.items():
@@ -111,3 +111,27 @@ def test_launch_files_load_with_launch_ros():
         nodes = [a for e in ld.entities if isinstance(e, OpaqueFunction)
                  for a in (e.execute(ctx) or []) if isinstance(a, Node)]
         assert nodes, path.name
+
+
+def test_the_experiment_launch_expects_whom_it_starts():
+    """record:=false must not wait for a recorder; use_sim_time:=false has no
+    controller on /clock. Each count is what the nodes' own parser accepts."""
+    from rrp3_controllers.ros_params import parse_expected_subscribers
+    from rrp3_sim.launch_args import expected_subscribers
+    both = expected_subscribers(record=True, use_sim_time=True)
+    assert both == {'simulator': ['/joint_states=2', '/ft_sensor/wrench=1', '/ee_pose=1',
+                                  '/clock=2'],
+                    'controller': ['/effort_controller/commands=2', '/controller/state=1']}
+    alone = expected_subscribers(record=False, use_sim_time=True)
+    assert alone == {'simulator': ['/joint_states=1', '/clock=1'],
+                     'controller': ['/effort_controller/commands=1']}
+    wall = expected_subscribers(record=False, use_sim_time=False)
+    assert wall['simulator'] == ['/joint_states=1']
+    from rrp3_description import interfaces as itf
+    from rrp3_sim.nodes.simulator import PUBLISHED
+    published = {'simulator': PUBLISHED,
+                 'controller': (itf.EFFORT_COMMANDS, itf.CONTROLLER_STATE_TOPIC)}
+    for e in (both, alone, wall):
+        for node, entries in e.items():
+            counts = parse_expected_subscribers('expected_subscribers', entries, published[node])
+            assert len(counts) == len(entries) and all(n > 0 for n in counts.values())
