@@ -98,7 +98,7 @@ def expected_subscribers(scenario: Scenario) -> tuple[list[str], list[str]]:
 
 
 def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool = True,
-        quiet: bool = False, storage: Optional[str] = None) -> dict:
+        quiet: bool = False, storage: Optional[str] = None, figures: bool = True) -> dict:
     """Run one scenario into out; returns the recorder's stats (and the metrics).
 
     storage (mcap or sqlite3), when given, overrides the scenario's recorder section.
@@ -185,8 +185,8 @@ def run(scenario: Scenario, out: Path, overwrite: bool = False, analysis: bool =
     result = {'stats': stats}
     if analysis:
         from .analysis.report import analyze_run
-        result['metrics'] = analyze_run(out, scenario)
-        say(f'metrics and figures in {out}')
+        result['metrics'] = analyze_run(out, scenario, figures)
+        say(f'metrics{" and figures" if figures else ""} in {out}')
     return result
 
 
@@ -202,6 +202,8 @@ def parser() -> argparse.ArgumentParser:
                     help='bag storage (default: the scenario\'s recorder.storage, else mcap)')
     ap.add_argument('--overwrite', action='store_true', help='replace an existing output directory')
     ap.add_argument('--no-analysis', action='store_true', help='record only')
+    ap.add_argument('--no-figures', action='store_true',
+                    help='metrics.json without the PNG figures (they take ~2 s)')
     ap.add_argument('--fast', action='store_true',
                     help='run in this process without middleware (rrp3_sim.fast): the same '
                     'bag as the lockstep ROS run, many times faster')
@@ -231,12 +233,15 @@ def main(argv=None) -> int:
             if args.no_analysis:
                 ap.error('--fast always analyses (its metrics come from the run in memory)')
             from . import fast
-            m = fast.run(scenario, out, overwrite=args.overwrite, say=_say, storage=args.storage)
+            m = fast.run(scenario, out, overwrite=args.overwrite, say=_say, storage=args.storage,
+                         figures=not args.no_figures)
             from .analysis.report import summary_lines
-            _say(f'status {m["status"]}; metrics and figures in {out}')
+            _say(f'status {m["status"]}; metrics{"" if args.no_figures else " and figures"} '
+                 f'in {out}')
             print('\n'.join(summary_lines(m)))
             return 0 if m['status'] == 'ok' else EXIT_DIVERGED
-        run(scenario, out, args.overwrite, not args.no_analysis, storage=args.storage)
+        run(scenario, out, args.overwrite, not args.no_analysis, storage=args.storage,
+            figures=not args.no_figures)
     except ExperimentDiverged as e:
         print(f'[experiment] diverged: {e}', file=sys.stderr)
         return EXIT_DIVERGED

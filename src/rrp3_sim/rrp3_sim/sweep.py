@@ -1,6 +1,7 @@
 """The sweep command: many runs of one scenario, on Dask.
 
     sweep SWEEP.yaml --out DIR [--workers N | --scheduler tcp://HOST:PORT] [--ros] [--bags]
+          [--run-figures]
 
 Expands the sweep file (sweepfile.py: a base scenario, a grid, random
 samples) into runs and hands them to Dask workers: a LocalCluster of N worker
@@ -13,8 +14,9 @@ experiment (the experiment runner: recorder, controller and simulator
 processes), each in its own private ROS domain.
 
 DIR holds: results.csv (and results.parquet if pyarrow is importable), one
-row per run; runs/<run>/ each run's outputs (metrics.json, figures/, its
-scenario.yaml; bag/ only with --bags) and result.json once it finished;
+row per run; runs/<run>/ each run's outputs (metrics.json, its scenario.yaml;
+bag/ only with --bags, figures/ only with --run-figures: a run's PNGs take
+~2 s, ten times a short fast run) and result.json once it finished;
 scenarios/<run>.yaml the run's scenario (replayable with `experiment`);
 figures/ the sweep's figures; plan.json what the sweep is.
 
@@ -50,13 +52,13 @@ def _say(msg: str) -> None:
 
 
 # ------------------------------------------------------------------ one run
-def _run_fast(scenario, out: Path, bags: bool) -> dict:
+def _run_fast(scenario, out: Path, bags: bool, figures: bool) -> dict:
     """One run in fast mode (rrp3_sim.fast: the nodes' stepping code in one process)."""
     from .fast import run as fast_run
-    return fast_run(scenario, out, write_bag=bags, figures=True)
+    return fast_run(scenario, out, write_bag=bags, figures=figures)
 
 
-def _run_ros(scenario, out: Path, bags: bool, timeout_s: float) -> dict:
+def _run_ros(scenario, out: Path, bags: bool, timeout_s: float, figures: bool) -> dict:
     """One run as a full ROS experiment: the `experiment` executable (which
     stops its nodes on SIGINT), in a leased private domain, at most timeout_s."""
     import subprocess
@@ -67,7 +69,8 @@ def _run_ros(scenario, out: Path, bags: bool, timeout_s: float) -> dict:
     env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
     # A lost or stopped worker: the experiment gets SIGINT and stops its nodes.
     env[PARENT_ENV] = str(os.getpid())
-    proc = subprocess.Popen([executable('experiment'), str(scenario.path), '--out', str(out)],
+    proc = subprocess.Popen([executable('experiment'), str(scenario.path), '--out', str(out)]
+                            + ([] if figures else ['--no-figures']),
                             env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     try:
@@ -138,8 +141,9 @@ def run_one(task: dict) -> dict:
     metrics: dict = {}
     try:
         scenario = load_scenario(scenario_file)
-        metrics = (_run_ros(scenario, out, task['bags'], task['timeout_s']) if task['ros']
-                   else _run_fast(scenario, out, task['bags']))
+        figures = task.get('figures', False)
+        metrics = (_run_ros(scenario, out, task['bags'], task['timeout_s'], figures)
+                   if task['ros'] else _run_fast(scenario, out, task['bags'], figures))
         if metrics.get('status') == 'diverged':
             row.update(status='diverged', reason=str(metrics.get('reason', '')))
         row['saturated'] = _saturated(metrics, scenario)
@@ -286,7 +290,7 @@ def _client(workers: int | None, scheduler: str | None):
 def run_sweep(sweep: Sweep, out: Path, *, ros: bool = False, bags: bool = False,
               workers: int | None = None, scheduler: str | None = None,
               overwrite: bool = False, timeout_s: float = RUN_TIMEOUT_S,
-              progress_stream=sys.stderr) -> list[dict]:
+              progress_stream=sys.stderr, run_figures: bool = False) -> list[dict]:
     """Run (or resume) a sweep into out; the rows of results.csv."""
     out = Path(out).resolve()
     plan = sweep.runs()
@@ -313,7 +317,8 @@ def run_sweep(sweep: Sweep, out: Path, *, ros: bool = False, bags: bool = False,
     progress = Progress(len(plan), len(done), progress_stream)
     try:
         if todo:
-            _dispatch(sweep, out, todo, done, ros, bags, workers, scheduler, timeout_s, progress)
+            _dispatch(sweep, out, todo, done, ros, bags, workers, scheduler, timeout_s, progress,
+                      run_figures)
     finally:
         progress.close()
         cols, rows = result_rows(sweep, plan, done)
@@ -332,7 +337,7 @@ def run_sweep(sweep: Sweep, out: Path, *, ros: bool = False, bags: bool = False,
 
 
 def _dispatch(sweep, out, todo, done, ros, bags, workers, scheduler, timeout_s,
-              progress) -> None:
+              progress, run_figures=False) -> None:
     from dask.distributed import as_completed
     client, cluster = _client(workers, scheduler)
     try:
@@ -341,6 +346,7 @@ def _dispatch(sweep, out, todo, done, ros, bags, workers, scheduler, timeout_s,
         tasks = [{'run': r.run, 'scenario_text': sweep.scenario_text(r),
                   'scenario_file': str(out / 'scenarios' / f'{r.run}.yaml'),
                   'out': str(out / 'runs' / r.run), 'ros': ros, 'bags': bags,
+                  'figures': run_figures,
                   'timeout_s': timeout_s} for r in todo]
         futures = client.map(run_one, tasks, key=[f'rrp3-run-{out}-{t["run"]}' for t in tasks],
                              pure=False)
@@ -378,6 +384,8 @@ def main(argv=None) -> int:
     ap.add_argument('--ros', action='store_true',
                     help='each run as a full ROS experiment (processes, DDS) instead of fast mode')
     ap.add_argument('--bags', action='store_true', help="keep each run's bag")
+    ap.add_argument('--run-figures', action='store_true',
+                    help="each run's own figures too (~2 s per run); the sweep's are always made")
     ap.add_argument('--run-timeout', type=float, default=RUN_TIMEOUT_S, metavar='S',
                     help='with --ros: stop a run after S wall seconds; it fails '
                     '(default %(default)g)')
@@ -403,7 +411,7 @@ def main(argv=None) -> int:
         out = args.out or Path('runs') / f'sweep_{path.stem}'
         rows = run_sweep(sweep, out, ros=args.ros, bags=args.bags, workers=args.workers,
                          scheduler=args.scheduler, overwrite=args.overwrite,
-                         timeout_s=args.run_timeout)
+                         timeout_s=args.run_timeout, run_figures=args.run_figures)
     except SweepError as e:
         print(f'[sweep] error: {e}', file=sys.stderr)
         return 2

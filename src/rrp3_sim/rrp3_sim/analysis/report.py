@@ -122,13 +122,13 @@ def analyze_series(js: Series, cs: Optional[Series], w: Optional[Series], messag
     return _round(out)
 
 
-def analyze_run(out_dir: Path, scenario=None) -> dict:
-    """Analyse an experiment directory; writes metrics.json and figures/."""
+def analyze_run(out_dir: Path, scenario=None, figures: bool = True) -> dict:
+    """Analyse an experiment directory; writes metrics.json and (figures) figures/."""
     out_dir = Path(out_dir)
     if scenario is None and (out_dir / 'scenario.yaml').exists():
         from ..scenario import load_scenario
         scenario = load_scenario(out_dir / 'scenario.yaml')
-    m = analyze_bag(find_bag(out_dir), out_dir / 'figures', scenario)
+    m = analyze_bag(find_bag(out_dir), out_dir / 'figures' if figures else None, scenario)
     if scenario is not None:
         m = {'scenario': scenario.name, 'description': scenario.description, **m}
     (out_dir / 'metrics.json').write_text(json.dumps(m, indent=2))

@@ -97,6 +97,7 @@ def test_a_3x3_grid_reproduces_the_analytic_steady_force_error(grid_sweep):
     for r in rows:
         run = out / 'runs' / r['run']
         assert (run / 'metrics.json').exists() and not (run / 'bag').exists()
+        assert not (run / 'figures').exists()          # each run's own PNGs: --run-figures
         assert json.loads((run / 'result.json').read_text())['status'] == 'ok'
     figs = sorted(p.name for p in (out / 'figures').glob('*.png'))
     assert figs == ['heatmap_theory.1.measured.png', 'stability.png']
@@ -146,7 +147,7 @@ def test_a_sweep_on_a_real_dask_scheduler_and_worker(tmp_path):
                                         '--local-directory', str(tmp_path / 'dask_worker')])
         out = tmp_path / 'out'
         res = subprocess.run([executable('sweep'), str(sweep), '--out', str(out), '--ros',
-                              '--scheduler', address, '--workers', '1'],
+                              '--scheduler', address, '--workers', '1', '--run-figures'],
                              capture_output=True, text=True, timeout=200)
         assert res.returncode == 0, res.stderr + worker.output()
         assert re.search(rf'dask: 1 workers at {re.escape(address)}', res.stderr), res.stderr
@@ -158,6 +159,8 @@ def test_a_sweep_on_a_real_dask_scheduler_and_worker(tmp_path):
         assert '2/2 runs' in res.stderr and 'ETA' in res.stderr
         # The worker ran them: the simulator's log is in each run's directory.
         assert (out / 'runs' / '0000' / 'logs' / 'simulator.log').exists()
+        # --run-figures: the experiment's own figures are there too.
+        assert sorted((out / 'runs' / '0000' / 'figures').glob('*.png'))
     finally:
         codes = group.stop_all(grace=10.0)
     assert not children_of(tmp_path), 'processes of the sweep outlived it'
