@@ -41,6 +41,7 @@ TARGET_PLANT = 50_000            # steps/s
 TARGET_RTF = 50.0
 TARGET_LAW_US = 50.0
 TARGET_DDS = 1_500               # steps/s
+TARGET_PINGPONG_PCT = 64.0       # lockstep nodes / bare ping-pong, same run
 TARGET_JITTER_MS = 1.0
 
 
@@ -387,14 +388,15 @@ def lockstep_dds(tmp: Path, sim_time: float, profile_dir: Optional[Path] = None)
             'law': re.search(r'controller: (\w+)', ctext).group(1) if 'controller: ' in ctext else '?'}
 
 
-def pingpong(tmp: Path, seconds: float) -> dict:
+def pingpong(tmp: Path, seconds: float, wait_set: bool = False) -> dict:
     from rrp3_sim.processes import ProcessGroup, isolated_env, wait_for
     env, lease = isolated_env()
     script = str(BENCH_DIR / '_pingpong.py')
     try:
         with ProcessGroup(env, tmp / 'pingpong') as g:
-            pong = g.start('pong', [sys.executable, script, 'pong'])
-            ping = g.start('ping', [sys.executable, script, 'ping', str(seconds)])
+            extra = ['--wait-set'] if wait_set else []
+            pong = g.start('pong', [sys.executable, script, 'pong'] + extra)
+            ping = g.start('ping', [sys.executable, script, 'ping', str(seconds)] + extra)
             # CPU of both over the timed part (after ping's warm-up, ~1 s in)
             wait_for(lambda: not ping.alive(), 1.5, 0.05)
             t0, c0 = time.monotonic(), (_cpu_s(ping.pid), _cpu_s(pong.pid))
@@ -542,7 +544,7 @@ def main() -> int:
         if not args.skip_dds:
             t = time.perf_counter()
             rounds = args.rounds or (1 if args.quick else 3)
-            ls_runs, pp_runs = [], []
+            ls_runs, pp_runs, ws_runs = [], [], []
             for i in range(rounds):      # alternate, so that both see the same machine load
                 try:
                     r = lockstep_dds(tmp / f'round{i}', 2.0 if args.quick else 3.0)
@@ -556,6 +558,12 @@ def main() -> int:
                     pp_runs.append(r)
                 except Exception as e:  # noqa: BLE001
                     print(f'(d) ping-pong, round {i + 1} FAILED: {e}')
+                try:
+                    r = pingpong(tmp / f'round{i}ws', 2.0 if args.quick else 3.0, wait_set=True)
+                    r['load'] = os.getloadavg()[0]
+                    ws_runs.append(r)
+                except Exception as e:  # noqa: BLE001
+                    print(f'(d) ping-pong on own wait sets, round {i + 1} FAILED: {e}')
             rows = []
             for i, r in enumerate(ls_runs):
                 rows.append([f'round {i + 1}: simulator + controller ({r["law"]}), lockstep', r['steps'],
@@ -565,7 +573,12 @@ def main() -> int:
                              r['n'], f'{r["rate"]:,.0f}',
                              f'{1e3 / r["rate"]:.3f} (p50 {r["p50"]:.3f}, p99 {r["p99"]:.3f})',
                              f'{r["load"]:.2f}', _cpu_text(r)])
-            dds = pp = None
+            for i, r in enumerate(ws_runs):
+                rows.append([f'round {i + 1}: the same ping-pong, each side on its own wait set',
+                             r['n'], f'{r["rate"]:,.0f}',
+                             f'{1e3 / r["rate"]:.3f} (p50 {r["p50"]:.3f}, p99 {r["p99"]:.3f})',
+                             f'{r["load"]:.2f}', _cpu_text(r)])
+            dds = pp = ws = None
             if ls_runs:
                 dds = dict(ls_runs[0])
                 dds['rate'] = statistics.median(r['rate'] for r in ls_runs)
@@ -576,9 +589,16 @@ def main() -> int:
                 pp['rate'] = statistics.median(r['rate'] for r in pp_runs)
                 rows.append(['median: bare ping-pong (the limit)', '-', f'{pp["rate"]:,.0f}',
                              fmt(1e3 / pp['rate']), '-', '-'])
+            if ws_runs:
+                ws = {'rate': statistics.median(r['rate'] for r in ws_runs)}
+                rows.append(['median: ping-pong on own wait sets', '-', f'{ws["rate"]:,.0f}',
+                             fmt(1e3 / ws['rate']), '-', '-'])
             if dds and pp:
                 rows.append(['lockstep nodes / bare ping-pong', '-',
                              f'{dds["rate"] / pp["rate"] * 100:.0f} %', '-', '-', '-'])
+            if dds and ws:
+                rows.append(['lockstep nodes / ping-pong on own wait sets', '-',
+                             f'{dds["rate"] / ws["rate"] * 100:.0f} %', '-', '-', '-'])
             table(['(d) two processes over DDS', 'steps', 'steps/s', 'ms per step',
                    'load avg', 'CPU sim/ctrl, ping/pong'], rows,
                   title='(d) lockstep loop over DDS (isolated ROS_DOMAIN_ID, localhost discovery), '
@@ -624,6 +644,9 @@ def main() -> int:
                 print()
             v.check('(d) lockstep over DDS steps/s', dds['rate'] if dds else None, TARGET_DDS,
                     'steps/s', True)
+            v.check('(d) lockstep / bare ping-pong, same run (issue 8)',
+                    100 * dds['rate'] / pp['rate'] if dds and pp else None, TARGET_PINGPONG_PCT,
+                    '%', True)
             phase['(d) lockstep + ping-pong'] = time.perf_counter() - t
 
             t = time.perf_counter()

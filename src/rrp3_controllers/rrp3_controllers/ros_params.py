@@ -227,73 +227,98 @@ def drain(executor, limit: int = 64) -> None:
             raise handler.exception()
 
 
-#: How often (wall seconds, at most) a ControlSpin also serves the rest of
-#: the node: parameter services, reference topics, /clock, graph events.
-SERVICE_PERIOD_S = 0.01
+#: How often (wall seconds, at most) a ControlSpin also runs the executor
+#: for what it does not wait on itself: publisher events, timers, guard conditions.
+SERVICE_PERIOD_S = 0.1
 
 
 class ControlSpin:
-    """The control path's own wait: a node's control subscriptions in one
-    reused rcl wait set, their messages taken and handed to their callbacks
-    directly; the rest of the node (parameter services, reference topics,
-    the /clock of use_sim_time, publisher events) runs through the executor,
-    without waiting, at least every service_period_s.
+    """A node's spin without the executor on the hot path: one reused rcl
+    wait set holds all the node's subscriptions (the control ones first) and
+    its services and clients. A ready subscription's message is taken and
+    handed to its callback directly (the order of ``subscriptions``, then the
+    node's others: reference topics, the /clock of use_sim_time); a ready
+    service or client (a parameter set, a query) runs through the executor
+    at once; the rest (publisher events, timers, guard conditions) through
+    the executor, without waiting, every service_period_s.
 
     Why: rclpy's executor rebuilds its wait set from every entity of the node
     (about thirty: parameter and type-description services, subscriptions,
-    events) and makes a timer for each timed spin_once: ~0.5 ms of CPU per
-    message on this machine, for a 1 kHz loop the larger part of its budget
-    (bench/bench_loop.py, (d)). Waiting on the two or three control
-    subscriptions alone costs ~0.07 ms. The order of the subscriptions is the
-    order in which ready ones are taken.
+    events), wraps each callback in a task, and makes a timer for each timed
+    spin_once: ~0.5 ms of CPU per wake-up on this machine, the larger part of
+    a 1 kHz step (bench/bench_loop.py, (d)); this wait costs well under 0.1 ms.
     """
 
-    def __init__(self, node, executor, subscriptions: Iterable,
+    def __init__(self, node, executor, subscriptions: Iterable = (),
                  service_period_s: float = SERVICE_PERIOD_S) -> None:
-        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
         from rclpy.subscription import Subscription
-        self._subs = list(subscriptions)
-        # A callback (msg, info) gets the message info too, as the executor gives it.
-        with_info = Subscription.CallbackType.WithMessageInfo
-        self._with_info = {id(s): getattr(s, '_callback_type', None) == with_info
-                           for s in self._subs}
-        self._ws = _rclpy.WaitSet(len(self._subs), 0, 0, 0, 0, 0, node.context.handle)
+        self._node = node
+        self._first = list(subscriptions)
         self._executor = executor
         self._period = service_period_s
         self._next_service = 0.0
+        self._with_info_type = Subscription.CallbackType.WithMessageInfo
+        self._entities = None
+        self._refresh()
+
+    def _refresh(self) -> None:
+        """(Re)build the wait set when the node's entities changed."""
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+        node = self._node
+        subs, services, clients = (list(node.subscriptions), list(node.services),
+                                   list(node.clients))
+        key = (len(subs), len(services), len(clients))
+        if key == self._entities:
+            return
+        self._entities = key
+        first = [s for s in self._first if s in subs]
+        self._subs = first + [s for s in subs if s not in first]
+        self._services, self._clients = services, clients
+        # A callback (msg, info) gets the message info too, as the executor gives it.
+        self._with_info = [getattr(s, '_callback_type', None) == self._with_info_type
+                           for s in self._subs]
+        self._ws = _rclpy.WaitSet(len(self._subs), 0, 0, len(self._clients),
+                                  len(self._services), 0, node.context.handle)
 
     def spin_once(self, timeout_s: float) -> int:
-        """Serve the rest of the node if it is due; then wait timeout_s at most
-        (less if the next service is due sooner) for a control message, and
-        run the callback of every one that is ready. Returns how many ran."""
-        if not self._subs:             # nothing of its own to wait on: the executor's wait
-            self._executor.spin_once(timeout_sec=max(0.0, timeout_s))
-            return 0
+        """Run the executor if its period is due; then wait timeout_s at most
+        (less if the period is due sooner) and run what is ready. Returns how
+        many subscription callbacks ran."""
         now = time.monotonic()
         if now >= self._next_service:
             drain(self._executor)
+            self._refresh()
             now = time.monotonic()
             self._next_service = now + self._period
         wait_ns = int(max(0.0, min(timeout_s, self._next_service - now)) * 1e9)
         ws = self._ws
         ws.clear_entities()
-        for sub in self._subs:
-            with sub.handle:
-                ws.add_subscription(sub.handle)
+        for e in self._subs:
+            with e.handle:
+                ws.add_subscription(e.handle)
+        for e in self._clients:
+            with e.handle:
+                ws.add_client(e.handle)
+        for e in self._services:
+            with e.handle:
+                ws.add_service(e.handle)
         ws.wait(wait_ns)
-        ready = ws.get_ready_entities('subscription')
         ran = 0
+        ready = ws.get_ready_entities('subscription')
         if ready:
-            for sub in self._subs:
+            for sub, with_info in zip(self._subs, self._with_info):
                 if sub.handle.pointer in ready:
                     with sub.handle:
                         taken = sub.handle.take_message(sub.msg_type, sub.raw)
                     if taken is not None:
-                        if self._with_info[id(sub)]:
+                        if with_info:
                             sub.callback(*taken)
                         else:
                             sub.callback(taken[0])
                         ran += 1
+        if ((self._services and ws.get_ready_entities('service')) or
+                (self._clients and ws.get_ready_entities('client'))):
+            drain(self._executor)             # a request or a response: the executor's job
         return ran
 
 

@@ -73,9 +73,9 @@ def test_a_wrong_type_at_start_names_the_parameter_and_the_type(make_node):
 
 
 def test_control_spin_takes_its_subscriptions_and_serves_the_rest_of_the_node(make_node):
-    """ControlSpin: the control subscriptions on their own wait set, every
-    message to its callback in order; the node's other entities still run
-    (through the executor, every service period)."""
+    """ControlSpin: the node's subscriptions on its own wait set, every
+    message to its callback in order; its services still answer (through
+    the executor, as soon as a request is there)."""
     import time
     from rclpy.executors import SingleThreadedExecutor
     from std_msgs.msg import Float64
@@ -105,6 +105,20 @@ def test_control_spin_takes_its_subscriptions_and_serves_the_rest_of_the_node(ma
     pub_o.publish(Float64(data=7.0))
     until(lambda: got['other'], 'the other subscription')
     assert got['other'] == [7.0]
+    # A service of the node (its parameter service) answers while it spins so.
+    from rcl_interfaces.srv import GetParameters
+    asker = make_node()
+    client = asker.create_client(GetParameters, f'{node.get_fully_qualified_name()}/get_parameters')
+    ask_ex = SingleThreadedExecutor(context=node.context)
+    ask_ex.add_node(asker)
+    until(lambda: client.service_is_ready(), 'the parameter service')
+    future = client.call_async(GetParameters.Request(names=['use_sim_time']))
+
+    def answered():
+        ask_ex.spin_once(timeout_sec=0.0)
+        return future.done()
+    until(answered, 'the parameter service to answer')
+    assert future.result().values[0].bool_value is False
     t0 = time.monotonic()
     assert spin.spin_once(0.05) == 0          # nothing to take: back after the timeout
     assert time.monotonic() - t0 < 2.0
