@@ -175,6 +175,49 @@ def _direct_writer(w):
         buf.write(raw)
         if buf.tell() > chunk_size:
             finalize()
+
+    def many(batch: list) -> None:
+        """direct() for each (channel, seq, t_ns, raw) of batch, in order: the
+        same bytes, one join and one buffer write per chunk."""
+        j, n = 0, len(batch)
+        while j < n:
+            c = chunks
+            buf = c.record_writer._buffer
+            pos = buf.tell()
+            pieces = []
+            put = pieces.append
+            indices = c.message_indices
+            start = j
+            while j < n:                 # the messages of this chunk (the last one tips it over)
+                channel, seq, t_ns, raw = batch[j]
+                j += 1
+                index = indices.get(channel)
+                if index is None:
+                    index = indices[channel] = MessageIndex(channel_id=channel, records=[])
+                index.records.append((t_ns, pos))
+                put(head(opcode, 22 + len(raw), channel, seq, t_ns, t_ns))
+                put(raw)
+                pos += 31 + len(raw)     # the head's 9 + 22 bytes, then the data
+                if pos > chunk_size:
+                    break
+            buf.write(b''.join(pieces))
+            times = [b[2] for b in batch[start:j]]
+            lo, hi = min(times), max(times)
+            for b in batch[start:j]:
+                counts[b[0]] += 1
+            if stats.message_count == 0 or lo < stats.message_start_time:
+                stats.message_start_time = lo
+            if hi > stats.message_end_time:
+                stats.message_end_time = hi
+            stats.message_count += j - start
+            if c.num_messages == 0 or lo < c.message_start_time:
+                c.message_start_time = lo
+            if hi > c.message_end_time:
+                c.message_end_time = hi
+            c.num_messages += j - start
+            if pos > chunk_size:
+                finalize()
+    direct.many = many
     return direct
 
 
@@ -208,6 +251,14 @@ class _Mcap:
             self._w.add_message(channel, log_time=t_ns, data=raw, publish_time=t_ns,
                                 sequence=seq)
 
+    def write_many(self, batch: list) -> None:
+        """write() for each (channel, seq, t_ns, raw) of batch, in order."""
+        if self._direct is not None:
+            self._direct.many(batch)
+        else:
+            for b in batch:
+                self.write(*b)
+
     def close(self, metadata: dict) -> None:
         self._w.add_metadata('rosbag2', {'serialized_metadata': yaml.safe_dump(
             metadata, sort_keys=False)})
@@ -229,6 +280,10 @@ class _Sqlite3:
 
     def write(self, channel, seq: int, t_ns: int, raw: bytes) -> None:
         self._w.write(channel, t_ns, raw)
+
+    def write_many(self, batch: list) -> None:
+        for b in batch:
+            self.write(*b)
 
     def close(self, metadata: dict) -> None:
         self._w.close()
@@ -341,6 +396,54 @@ class BagWriter:
                            '(write_ordered takes non-decreasing log times; use write)')
         t_ns, raw = self._accept(topic, t_ns, raw)
         self._put(t_ns, self._seq, topic, raw)
+
+    def write_ordered_many(self, messages: Iterable[tuple]) -> None:
+        """write_ordered(topic, t_ns, raw) for each of messages, in order, into
+        the same file, without the per-message calls: a topic's first message
+        (its channel) and a message at which the topic's QoS is asked again
+        take write_ordered's path, the others are checked and counted here
+        and written in batches (_Mcap.write_many). The fast mode writes its
+        whole bag with one call. BagError as write_ordered, for the first
+        message out of order (the ones before it are written)."""
+        if self._pending:
+            self._flush(None)
+        topics, written, counts = self._topics, self.written, self._counts
+        batch: list = []
+        seq, last = self._seq, self._last
+
+        def write_batch() -> None:
+            nonlocal batch
+            if not batch:
+                return
+            self._store.write_many(batch)
+            if self._start is None:
+                self._start = batch[0][2]
+            self._seq, self._last = seq, last
+            self._end = last
+            self._newest = last if self._newest is None else max(self._newest, last)
+            batch = []
+        try:
+            for topic, t_ns, raw in messages:
+                t = topics[topic]
+                if (t.channel is None or t.trim is None or
+                        (not t.qos and t.asked < QOS_ASKS and written[topic] % QOS_ASK_EVERY == 0)):
+                    write_batch()                    # what came before, then this one alone
+                    self.write_ordered(topic, t_ns, raw)
+                    seq, last = self._seq, self._last
+                    continue
+                t_ns = int(t_ns)
+                if last is not None and t_ns < last:
+                    raise BagError(f'{topic}: log time {t_ns} ns before {last} ns '
+                                   '(write_ordered takes non-decreasing log times; use write)')
+                if t.trim:
+                    raw = bytes(raw[:cdr_length(t.typename, raw)])
+                seq += 1
+                written[topic] += 1
+                counts[topic] += 1
+                batch.append((t.channel, seq, t_ns, raw))
+                last = t_ns
+        finally:
+            write_batch()
 
     def _flush(self, until_ns: Optional[int]) -> None:
         """Write the queued messages with log time <= until_ns (all for None), in order."""

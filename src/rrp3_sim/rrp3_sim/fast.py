@@ -191,6 +191,20 @@ def _answer_messages(topic: str, got: list) -> list:
         **({'parameter_estimate': [a.parameter_estimate for a in got]} if n_pe else {})})
 
 
+def _in_log_order(run: Lockstep, state_topics: list, answer_topics: list, raws: dict):
+    """(topic, log time, CDR) of every message, in the order the recorder
+    writes a lockstep run: step by step, the states' topics, then the answer's."""
+    states = [(t, raws[t]) for t in state_topics]
+    answers = [(t, raws[t]) for t in answer_topics]
+    for s, a in zip(run.states, run.answers):
+        t_ns = s.sec * 1_000_000_000 + s.nanosec
+        for t, r in states:
+            yield t, t_ns, next(r)
+        if a is not None:
+            for t, r in answers:
+                yield t, t_ns, next(r)
+
+
 def record_bag(path: Path, run: Lockstep, topics, recorder: Optional[dict] = None) -> dict:
     """The run's bag, as the recorder writes it in lockstep (log time = the
     sim stamp), through the recorder's BagWriter with the recorder's settings
@@ -209,14 +223,8 @@ def record_bag(path: Path, run: Lockstep, topics, recorder: Optional[dict] = Non
     try:
         for t in order:
             bag.add_topic(t, SUITE_TOPICS[t])
-        write = bag.write_ordered          # log times never decrease: no reorder queue
-        for s, a in zip(run.states, run.answers):      # log-time order, step by step
-            t_ns = s.sec * 1_000_000_000 + s.nanosec
-            for t in state_topics:
-                write(t, t_ns, next(raws[t]))
-            if a is not None:
-                for t in answer_topics:
-                    write(t, t_ns, next(raws[t]))
+        # Log times never decrease: no reorder queue, the whole bag in one call.
+        bag.write_ordered_many(_in_log_order(run, state_topics, answer_topics, raws))
     finally:
         bag.close()
     return dict(bag.written)

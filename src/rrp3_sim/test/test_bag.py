@@ -243,6 +243,73 @@ def test_write_ordered_writes_the_file_write_writes(tmp_path):
     w.close()
 
 
+@pytest.mark.parametrize('storage,compression',
+                         [('mcap', 'none'), ('mcap', 'zstd'), ('sqlite3', 'none')])
+def test_write_ordered_many_writes_the_file_write_ordered_writes(tmp_path, storage, compression):
+    """The fast mode's bulk path: the same file as one write_ordered per
+    message, byte for byte (MCAP), over several chunks, with equal log
+    times, padded messages to trim, a topic whose QoS the graph lists only
+    late (asked again), a topic without messages and one written before."""
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    ts = typestore()
+    F64 = ts.types['std_msgs/msg/Float64MultiArray']
+    layout = ts.types['std_msgs/msg/MultiArrayLayout']([], 0)
+    rng = np.random.default_rng(5)
+    padded = serialize_message(JointState(name=['a'], position=[1.0], velocity=[2.0]))
+    assert cdr_length('sensor_msgs/msg/JointState', padded) < len(padded) - 3
+    msgs = []
+    for k in range(12000):                                    # ~2.4 MB: several chunks
+        t = 10**9 + 1_000_000 * (k // 4)
+        if k % 4 == 3:
+            msgs.append(('/js', t, padded))
+        else:
+            msgs.append(('/a' if k % 4 else '/b', t, ts.serialize_cdr(
+                F64(layout, rng.normal(size=5 + k % 40)), 'std_msgs/msg/Float64MultiArray')))
+
+    def write(d, many):
+        asked = []
+
+        def qos_of(topic):                  # /b is on the graph from its 250th message on
+            asked.append(topic)
+            return [] if topic == '/b' and asked.count('/b') < 4 else [_RELIABLE_QOS]
+        w = BagWriter(d, storage, compression=compression, qos_of=qos_of)
+        for topic in ('/a', '/b', '/js', '/none'):
+            w.add_topic(topic, 'sensor_msgs/msg/JointState' if topic == '/js'
+                        else 'std_msgs/msg/Float64MultiArray')
+        w.write_ordered('/a', 10**9, msgs[1][2])
+        if many:
+            w.write_ordered_many(iter(msgs))
+        else:
+            for m in msgs:
+                w.write_ordered(*m)
+        w.close()
+        files = sorted(p for p in d.iterdir() if p.name != 'metadata.yaml')
+        data = ([p.read_bytes() for p in files] if storage == 'mcap'
+                else [(c, t, bytes(raw)) for c, t, raw in _raw_messages(d)])
+        return data, (d / 'metadata.yaml').read_text(), w.written, asked
+    one, many = write(tmp_path / 'one' / 'bag', False), write(tmp_path / 'many' / 'bag', True)
+    assert one == many
+    assert many[3].count('/b') == 4
+    if storage == 'mcap':
+        _, summary, _ = check_mcap(tmp_path / 'many' / 'bag' / 'bag_0.mcap')
+        assert len(summary.chunk_indexes) > 1
+    w = BagWriter(tmp_path / 'late' / 'bag', storage)
+    w.add_topic('/a', 'std_msgs/msg/Float64MultiArray')
+    with pytest.raises(BagError, match='non-decreasing'):
+        w.write_ordered_many([('/a', 10, msgs[1][2]), ('/a', 11, msgs[1][2]),
+                              ('/a', 9, msgs[1][2])])
+    w.close()
+    assert w.written['/a'] == 2 and read_bag(tmp_path / 'late' / 'bag').count('/a') == 2
+
+
+def _raw_messages(bag_dir):
+    """(connection id, log time, raw) of every message of a bag, in file order."""
+    from rosbags.rosbag2 import Reader
+    with Reader(bag_dir) as r:
+        return [(c.id, t, raw) for c, t, raw in r.messages()]
+
+
 def test_qos_is_asked_when_the_first_message_arrives_not_when_it_is_flushed(tmp_path):
     """A reorder window longer than the run holds every message until close,
     when the recorder's publishers are gone from the graph: the QoS asked at
