@@ -60,6 +60,7 @@ from typing import Any, Callable, Sequence, Union
 import numpy as np
 
 from .batch import Backend, _sign
+from .errors import RobotDescriptionError
 
 __all__ = ["Sym", "Graph", "Traced", "trace", "emit", "compile_kernel", "SCALAR_NAMESPACE", "VECTOR_NAMESPACE"]
 
@@ -521,7 +522,10 @@ def c_module(model, source: str) -> str:
         for w in (None, 3, 6):
             if w is not None and not k.wrench:
                 continue
-            t = trace_kernel(model, name, w)
+            try:
+                t = trace_kernel(model, name, w)
+            except RobotDescriptionError:       # a kernel that refuses this model (the regressor, motors)
+                continue
             parts.append(emit_c(t))
             methods.append(f'    {{"{t.name}", (PyCFunction)(void (*)(void))k_{t.name}, '
                            f'METH_FASTCALL, NULL}},')
@@ -593,8 +597,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"# kernels generated for {params.name!r} from {params.source}")
     for a in names:
         name, _, w = a.partition("/")
-        t = trace_kernel(model, name, int(w[1:]) if w else None)
         print()
+        try:
+            t = trace_kernel(model, name, int(w[1:]) if w else None)
+        except RobotDescriptionError as e:
+            print(f"# {a}: not generated for this robot: {e}")
+            continue
         print(emit(t, vector), end="")
     return 0
 

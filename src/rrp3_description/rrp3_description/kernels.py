@@ -24,6 +24,7 @@ from .dynamics import bdot, christoffel_matrix, kinetic_gradient, mass_terms
 from .linalg import solve_spd_ldl
 from .model import Model
 from .newton_euler import mass_matrix_ne, rnea
+from .regressor import regressor_components
 
 if TYPE_CHECKING:
     from .codegen import Traced
@@ -254,6 +255,7 @@ KERNELS: dict[str, Kernel] = {
     "lagrange": Kernel(id_lagrange, ("q", "qd", "qdd"), lambda n: (n,), wrench=True),
     "lagrange_derivatives": Kernel(id_lagrange_derivatives, ("q", "qd", "qdd"), lambda n: (n,), wrench=True),
     "forward_dynamics": Kernel(forward_dynamics, ("q", "qd", "tau"), lambda n: (n,), wrench=True),
+    "regressor": Kernel(regressor_components, ("q", "qd", "qdr", "qddr"), lambda n: (n, 10 * n)),
 }
 
 

@@ -142,6 +142,107 @@ def regressor(robot, q, qd, qd_r, qdd_r) -> np.ndarray:
     return Y
 
 
+# ------------------------------------------------- the kernel (components)
+# The same Newton-Euler passes and projection on components (floats, arrays or
+# traced symbols, see kernels.py): the body of kernel 'regressor', which
+# codegen specialises to straight-line code (C for the packaged robot). The
+# numpy regressor() above is its reference (tested to 1e-12).
+def _rot_t(T, x):
+    """R^T x for the rotation block of a flat pose T (frame -> base)."""
+    return (T[0] * x[0] + T[3] * x[1] + T[6] * x[2], T[1] * x[0] + T[4] * x[1] + T[7] * x[2],
+            T[2] * x[0] + T[5] * x[1] + T[8] * x[2])
+
+
+def _rot(T, x):
+    """R x for the rotation block of a flat pose T."""
+    return (T[0] * x[0] + T[1] * x[1] + T[2] * x[2], T[3] * x[0] + T[4] * x[1] + T[5] * x[2],
+            T[6] * x[0] + T[7] * x[1] + T[8] * x[2])
+
+
+def _scale(a, c):
+    return (a[0] * c, a[1] * c, a[2] * c)
+
+
+def _sub(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def _link_wrench_columns(m, F, v, a, gravity: bool) -> list:
+    """_link_wrenches on components: per link k, (Fc, Nc), each 10 columns
+    (one per parameter of pi_k) of 3 base-frame components."""
+    zero = (0.0, 0.0, 0.0)
+    omega = alpha = zero
+    acc = tuple(-g for g in m.gravity) if gravity else zero
+    out = []
+    for j in range(m.n):
+        T, Tn = F[j], F[j + 1]
+        z = (T[2], T[5], T[8])
+        r = (Tn[9] - T[9], Tn[10] - T[10], Tn[11] - T[11])
+        if m.revolute[j]:
+            alpha = _add(_add(alpha, z, a[j]), _cross(omega, z), v[j])
+            omega = _add(omega, z, v[j])
+        else:
+            acc = _add(_add(acc, z, a[j]), _cross(omega, z), 2.0 * v[j])
+        acc = _add(_add(acc, _cross(alpha, r)), _cross(omega, _cross(omega, r)))
+        w, dw, ab = _rot_t(Tn, omega), _rot_t(Tn, alpha), _rot_t(Tn, acc)   # in frame j+1
+        # columns in frame j+1: f = m ab + dw x h + w x (w x h), n = h x ab + I dw + w x (I w)
+        f_cols = [ab]
+        n_cols = [zero]
+        for e in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)):      # h = m c, by component
+            f_cols.append(_add(_cross(dw, e), _cross(w, _cross(w, e))))
+            n_cols.append(_cross(e, ab))
+        f_cols += [zero] * 6
+        for six in range(6):                                                 # I_xx, I_xy, ...
+            i_dw, i_w = _inertia_column(dw, six), _inertia_column(w, six)
+            n_cols.append(_add(i_dw, _cross(w, i_w)))
+        out.append(([_rot(Tn, c) for c in f_cols], [_rot(Tn, c) for c in n_cols]))
+    return out
+
+
+_INERTIA_ENTRIES = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
+
+
+def _inertia_column(w, k: int):
+    """I w for the symmetric I with only its k-th entry (I_xx, I_xy, I_xz, I_yy, I_yz, I_zz) 1."""
+    i, j = _INERTIA_ENTRIES[k]
+    out = [0.0, 0.0, 0.0]
+    out[i] = w[j]
+    if i != j:
+        out[j] = w[i]
+    return tuple(out)
+
+
+def regressor_components(m, be, q, qd, qd_r, qdd_r) -> list:
+    """Kernel 'regressor': Y(q, q', q'_r, q''_r) as n x 10 n components, row-major
+    (see regressor(); motors refused)."""
+    from .chain import frames_flat
+    if len(m.bodies) != m.n or any(j.kr for j in m.ne):       # a rotor, or a gear ratio
+        raise RobotDescriptionError("the dynamics regressor covers links only; expected zero "
+                                    "motor terms (gear_ratio, rotor_inertia, rotor_mass)")
+    n = m.n
+    F = frames_flat(m, q, be)[:-1]                 # frames 0 .. n
+    s = [0.5 * (qd[i] + qd_r[i]) for i in range(n)]
+    d = [0.5 * (qd[i] - qd_r[i]) for i in range(n)]
+    plus = _link_wrench_columns(m, F, s, qdd_r, True)
+    minus = _link_wrench_columns(m, F, d, [0.0] * n, False)
+    Y = [[0.0] * (PARAMETERS_PER_LINK * n) for _ in range(n)]
+    for k in range(n):
+        o_k = F[k + 1][9:12]
+        for c in range(PARAMETERS_PER_LINK):
+            f = _sub(plus[k][0][c], minus[k][0][c])
+            nn = _sub(plus[k][1][c], minus[k][1][c])
+            for i in range(k + 1):                 # the joints that carry link k + 1
+                T = F[i]
+                z = (T[2], T[5], T[8])
+                if m.revolute[i]:
+                    mom = _add(nn, _cross(_sub(o_k, T[9:12]), f))
+                    val = z[0] * mom[0] + z[1] * mom[1] + z[2] * mom[2]
+                else:
+                    val = z[0] * f[0] + z[1] * f[1] + z[2] * f[2]
+                Y[i][PARAMETERS_PER_LINK * k + c] = val
+    return [x for row in Y for x in row]
+
+
 def with_payload(robot, mass: float):
     """A copy of robot whose last link carries a point mass [kg] at the
     end-effector origin (mass, centre of mass and inertia of the last link

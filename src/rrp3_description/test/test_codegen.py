@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from rrp3_description import Robot
+from rrp3_description import Robot, RobotDescriptionError
 from rrp3_description.batch import SCALAR, VECTOR
 from rrp3_description.codegen import Graph, Sym, compile_kernel, emit, main, trace
 from rrp3_description.dynamics import mass_terms
@@ -52,6 +52,10 @@ def test_generated_kernels_equal_the_generic_ones(request, arm, rng):
     robot = request.getfixturevalue(arm)
     m = robot.model
     for name, w in VARIANTS:
+        if name == "regressor" and (len(m.bodies) != m.n or any(j.kr for j in m.ne)):
+            with pytest.raises(RobotDescriptionError, match="covers links only"):
+                specialised(m, name, w)             # the regressor refuses motor terms
+            continue
         gen, ref = specialised(m, name, w), reference(m, name, w)
         for _ in range(25):
             g = _groups(robot, name, w, rng)
@@ -307,3 +311,14 @@ def test_c_twins_are_the_python_kernels_bit_for_bit(robot, rng):
 def test_another_model_runs_its_python_kernels(motor_robot):
     """A robot other than the packaged one has no C twin: the generated Python runs."""
     assert hasattr(motor_robot.kernel("forward_dynamics"), "source")
+
+
+def test_a_kernel_that_refuses_the_robot_is_left_out(motor_robot, capsys):
+    """The regressor covers links only: for an arm with motors the C module
+    and the printed source leave it out (the other kernels are there)."""
+    from rrp3_description.codegen import c_module
+    src = c_module(motor_robot.model, "motors")
+    assert "k_regressor(" not in src and "k_forward_dynamics(" in src
+    assert main([str(motor_robot.params.source), "regressor", "gravity"]) == 0
+    out = capsys.readouterr().out
+    assert "# regressor: not generated for this robot" in out and "def gravity(" in out

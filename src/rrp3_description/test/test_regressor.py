@@ -81,3 +81,24 @@ def test_payload_is_a_point_mass_at_the_end_effector(robot, rng, sample_q):
 def test_bad_payload_is_refused(robot, bad):
     with pytest.raises(RobotDescriptionError, match="payload_mass"):
         robot.with_payload(bad)
+
+
+@pytest.mark.parametrize("which", ["robot", "generic_robot_nomotors", "payload"])
+def test_the_regressor_kernel_is_the_numpy_regressor(which, request, rng, sample_q, robot):
+    """Kernel 'regressor' (generated; C for the packaged robot, and for a payload,
+    which changes no kinematics) against regressor() at random states, to 1e-12."""
+    from rrp3_description import _ckernels
+    arm = robot.with_payload(1.0) if which == "payload" else request.getfixturevalue(which)
+    k = arm.kernel("regressor")
+    assert (k is _ckernels.regressor) == (which != "generic_robot_nomotors")
+    for q, qd, qd_r, qdd_r in _states(rng, sample_q, arm, 200):
+        want = regressor(arm, q, qd, qd_r, qdd_r)
+        got = np.array(k(q.tolist(), qd.tolist(), qd_r.tolist(), qdd_r.tolist()))
+        assert got.shape == (arm.n * 10 * arm.n,)
+        np.testing.assert_allclose(got.reshape(want.shape), want, rtol=0,
+                                   atol=1e-12 * max(1.0, float(np.abs(want).max())))
+
+
+def test_the_regressor_kernel_refuses_motor_terms(motor_robot):
+    with pytest.raises(RobotDescriptionError, match="motor"):
+        motor_robot.kernel("regressor")
