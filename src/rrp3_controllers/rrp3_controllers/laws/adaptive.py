@@ -5,11 +5,11 @@ from typing import Optional
 
 import numpy as np
 
-from rrp3_description import inertial_parameters, regressor
+from rrp3_description import inertial_parameters
 from rrp3_description.regressor import PARAMETERS_PER_LINK
 
 from .. import validation as v
-from ..trajectory import Constant
+from ..trajectory import Constant, components
 from .base import JOINT, ControlLaw, LawOutput, Measurement
 from .force import MAX_DT
 from .task import clip_effort
@@ -57,6 +57,9 @@ class Adaptive(ControlLaw):
             self.pi0 = inertial_parameters(robot)
         except ValueError as e:
             raise v.ParameterValueError(f'{self.name}: {e}') from None
+        self._lam, self._kd = self.lam.tolist(), self.kd.tolist()
+        self._viscous, self._coulomb = list(robot.model.viscous), list(robot.model.coulomb)
+        self._regressor = robot.kernel('regressor')
         self.reset()
 
     def reset(self) -> None:
@@ -68,15 +71,26 @@ class Adaptive(ControlLaw):
             self.estimate, self.t = old.estimate, old.t
 
     def compute(self, m: Measurement) -> LawOutput:
-        q_d, qd_d, qdd_d = (np.asarray(c, dtype=float) for c in self.reference(m.t))
-        e = q_d - m.q
-        ed = qd_d - m.qd
-        qd_r = qd_d + self.lam * e
-        sigma = ed + self.lam * e
-        Y = regressor(self.robot, m.q, m.qd, qd_r, qdd_d + self.lam * ed)
+        # Floats and the robot's 'regressor' kernel (C for the packaged robot);
+        # numpy only for the products with the n x 10 n regressor.
+        q_d, qd_d, qdd_d = components(self.reference, m.t)
+        q, qd, lam, n = m.q.tolist(), m.qd.tolist(), self._lam, self.robot.n
+        e = [a - b for a, b in zip(q_d, q)]
+        ed = [a - b for a, b in zip(qd_d, qd)]
+        qd_r = [qd_d[i] + lam[i] * e[i] for i in range(n)]
+        sigma = [ed[i] + lam[i] * e[i] for i in range(n)]
+        Y = np.array(self._regressor(q, qd, qd_r, [qdd_d[i] + lam[i] * ed[i] for i in range(n)]))
+        Y.shape = (n, Y.size // n)
         if self.t is not None and m.t > self.t:
-            self.estimate = self.estimate + min(m.t - self.t, MAX_DT) * self.gamma * (Y.T @ sigma)
+            self.estimate = self.estimate + min(m.t - self.t, MAX_DT) * self.gamma * (
+                np.array(sigma) @ Y)
         self.t = m.t
-        u = Y @ self.estimate + self.kd * sigma + self.robot.friction(m.qd)
-        return LawOutput(clip_effort(self.robot, u), q_d, m.q, e,
+        u = (Y @ self.estimate).tolist()
+        kd, fv, fs = self._kd, self._viscous, self._coulomb
+        effort = [u[i] + kd[i] * sigma[i] + (fv[i] * qd[i] + fs[i] * _sign(qd[i])) for i in range(n)]
+        return LawOutput(clip_effort(self.robot, effort), np.array(q_d), m.q, np.array(e),
                          parameter_estimate=self.estimate.copy())
+
+
+def _sign(x: float) -> float:
+    return float((x > 0.0) - (x < 0.0))

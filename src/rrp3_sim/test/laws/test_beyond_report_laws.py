@@ -111,6 +111,36 @@ def test_adaptive_with_the_exact_model_is_computed_torque_like_and_keeps_pi(robo
     np.testing.assert_array_equal(out.parameter_estimate, law.pi0)
 
 
+def test_adaptive_is_its_equations_on_the_numpy_regressor(robot, defaults):
+    """The law (on floats and the 'regressor' kernel) against sec. 8.5.4 written
+    with numpy and rrp3_description.regressor, over a moving reference, with
+    friction in the model and steps longer than MAX_DT."""
+    from rrp3_controllers.laws.force import MAX_DT
+    from rrp3_description import regressor
+    rng = np.random.default_rng(11)
+    model = robot.with_friction(viscous=[0.5, 2.0, 0.3], coulomb=[0.2, 1.0, 0.0])
+    p = defaults('adaptive')
+    law = LAWS['adaptive'](model, **p)
+    law.set_reference(point_to_point([0.1, -0.1, 0.2], [0.8, -0.05, 0.6], 0.0, 1.0))
+    lam, kd, gamma = np.array(p['lambda']), np.array(p['kd']), law.gamma
+    est, t_last = law.pi0.copy(), None
+    for t in np.cumsum(rng.uniform(0.0005, 2 * MAX_DT, 60)):
+        q, qd = rng.uniform(-0.5, 0.5, 3) + [0.0, -0.1, 0.0], rng.uniform(-1, 1, 3)
+        q_d, qd_d, qdd_d = (np.asarray(c, dtype=float) for c in law.reference(t))
+        e, ed = q_d - q, qd_d - qd
+        Y = regressor(model, q, qd, qd_d + lam * e, qdd_d + lam * ed)
+        sigma = ed + lam * e
+        if t_last is not None:
+            est = est + min(t - t_last, MAX_DT) * gamma * (Y.T @ sigma)
+        t_last = t
+        u = np.clip(Y @ est + kd * sigma + model.friction(qd), -model.effort_limit,
+                    model.effort_limit)
+        out = law.compute(Measurement(t, q, qd))
+        np.testing.assert_allclose(out.parameter_estimate, est, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(out.effort, u, rtol=1e-12, atol=1e-10)
+        np.testing.assert_allclose(out.error, e, rtol=0, atol=1e-15)
+
+
 def test_adaptive_drives_the_error_to_zero_where_inverse_dynamics_stops(robot, defaults,
                                                                         simulate, wall):
     heavy = robot.with_payload(1.0)
