@@ -101,10 +101,32 @@ def cdr_length(typename: str, raw: bytes) -> int:
     return 4 + pos
 
 
+#: libyaml's emitter when PyYAML has it: the same text as the pure-Python
+#: SafeDumper for the bag's documents (plain mappings, lists, strings and
+#: numbers; test_bag checks it), ~5x faster (a fast run's bag is written in
+#: milliseconds, its two metadata documents took 17 ms each).
+_YAML_DUMPER = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
+
+
+def dump_yaml(doc) -> str:
+    """yaml.safe_dump(doc, sort_keys=False), with libyaml when available."""
+    return yaml.dump(doc, Dumper=_YAML_DUMPER, sort_keys=False)
+
+
+_QOS_YAML: dict = {}
+
+
 def qos_yaml(profiles: Sequence[Qos]) -> str:
     """offered_qos_profiles as rosbag2 (metadata version 9) serialises them
-    into an MCAP channel's metadata: a YAML list of profiles, '' for none."""
-    return yaml.safe_dump(dump_qos_v9(list(profiles)), sort_keys=False) if profiles else ''
+    into an MCAP channel's metadata: a YAML list of profiles, '' for none.
+    (Kept per distinct list: every topic of the suite offers the same.)"""
+    if not profiles:
+        return ''
+    key = repr(list(profiles))
+    text = _QOS_YAML.get(key)
+    if text is None:
+        text = _QOS_YAML[key] = dump_yaml(dump_qos_v9(list(profiles)))
+    return text
 
 
 @dataclass
@@ -121,6 +143,8 @@ class _Topic:
 _DIRECT_MCAP_VERSIONS = ('1.6.0',)
 #: A Message record's head: opcode, record length, channel, sequence, log and publish time.
 _MESSAGE_HEAD = struct.Struct('<BQHIQQ')
+#: A MessageIndex record's head: opcode, record length, channel, length of the records.
+_INDEX_HEAD = struct.Struct('<BQHI')
 
 
 def _direct_writer(w):
@@ -148,6 +172,17 @@ def _direct_writer(w):
         return None
     head, opcode = _MESSAGE_HEAD.pack, Opcode.MESSAGE
     counts = stats.channel_message_counts
+    index_head, index_opcode = _INDEX_HEAD.pack, Opcode.MESSAGE_INDEX
+
+    class Index(MessageIndex):
+        """A MessageIndex written in two packs (MessageIndex.write's bytes,
+        without two struct.pack calls and writes per message)."""
+
+        def write(self, stream) -> None:
+            recs = self.records
+            stream.write(index_head(index_opcode, 6 + 16 * len(recs), self.channel_id,
+                                    16 * len(recs)))
+            stream.write(struct.pack(f'<{2 * len(recs)}Q', *[x for r in recs for x in r]))
 
     def direct(channel: int, seq: int, t_ns: int, raw: bytes) -> None:
         if stats.message_count == 0:
@@ -167,7 +202,7 @@ def _direct_writer(w):
             c.message_end_time = t_ns
         index = c.message_indices.get(channel)
         if index is None:
-            index = c.message_indices[channel] = MessageIndex(channel_id=channel, records=[])
+            index = c.message_indices[channel] = Index(channel_id=channel, records=[])
         buf = c.record_writer._buffer
         index.records.append((t_ns, buf.tell()))
         c.num_messages += 1
@@ -193,7 +228,7 @@ def _direct_writer(w):
                 j += 1
                 index = indices.get(channel)
                 if index is None:
-                    index = indices[channel] = MessageIndex(channel_id=channel, records=[])
+                    index = indices[channel] = Index(channel_id=channel, records=[])
                 index.records.append((t_ns, pos))
                 put(head(opcode, 22 + len(raw), channel, seq, t_ns, t_ns))
                 put(raw)
@@ -260,8 +295,7 @@ class _Mcap:
                 self.write(*b)
 
     def close(self, metadata: dict) -> None:
-        self._w.add_metadata('rosbag2', {'serialized_metadata': yaml.safe_dump(
-            metadata, sort_keys=False)})
+        self._w.add_metadata('rosbag2', {'serialized_metadata': dump_yaml(metadata)})
         self._w.finish()
         self._f.close()
 
@@ -288,12 +322,12 @@ class _Sqlite3:
     def close(self, metadata: dict) -> None:
         self._w.close()
         # rosbags writes ros_distro 'rosbags' into three places; rosbag2 Jazzy writes 'jazzy'.
-        (self._bag_dir / 'metadata.yaml').write_text(yaml.safe_dump(
-            {'rosbag2_bagfile_information': metadata}, sort_keys=False))
+        (self._bag_dir / 'metadata.yaml').write_text(dump_yaml(
+            {'rosbag2_bagfile_information': metadata}))
         (db,) = self._bag_dir.glob('*.db3')
         with sqlite3.connect(db) as con:
             con.execute('UPDATE schema SET ros_distro = ?', (ROS_DISTRO,))
-            con.execute('UPDATE metadata SET metadata = ?', (yaml.safe_dump(metadata, sort_keys=False),))
+            con.execute('UPDATE metadata SET metadata = ?', (dump_yaml(metadata),))
         con.close()
 
 
@@ -513,8 +547,8 @@ class BagWriter:
         meta = self.metadata()
         self._store.close(meta)
         if self.storage == 'mcap':
-            (self.path / 'metadata.yaml').write_text(yaml.safe_dump(
-                {'rosbag2_bagfile_information': meta}, sort_keys=False))
+            (self.path / 'metadata.yaml').write_text(dump_yaml(
+                {'rosbag2_bagfile_information': meta}))
         self._store = None
 
 

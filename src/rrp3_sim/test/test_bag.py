@@ -343,3 +343,27 @@ def test_qos_is_asked_when_the_first_message_arrives_not_when_it_is_flushed(tmp_
     meta = yaml.safe_load((tmp_path / 'c' / 'metadata.yaml').read_text())
     (topic,) = meta['rosbag2_bagfile_information']['topics_with_message_count']
     assert len(topic['topic_metadata']['offered_qos_profiles']) == 1
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_yaml_written_with_libyaml_is_what_pyyaml_writes(tmp_path, storage):
+    """metadata.yaml, the rosbag2 metadata record and the channels' QoS are
+    written with libyaml's emitter when PyYAML has it (dump_yaml): the text
+    must be the pure-Python SafeDumper's."""
+    from mcap.reader import make_reader
+    ts = typestore()
+    w = BagWriter(tmp_path / 'b', storage, qos_of=lambda t: [_RELIABLE_QOS, _RELIABLE_QOS])
+    w.add_topic('/joint_states', 'sensor_msgs/msg/JointState')
+    w.add_topic('/other', 'std_msgs/msg/Float64MultiArray')
+    for k in range(5):
+        w.write('/joint_states', k, ts.serialize_cdr(_joint_state(ts, k), 'sensor_msgs/msg/JointState'))
+    w.close()
+    texts = [(tmp_path / 'b' / 'metadata.yaml').read_text()]
+    if storage == 'mcap':
+        with open(tmp_path / 'b' / 'b_0.mcap', 'rb') as f:
+            r = make_reader(f)
+            texts += [m.metadata['serialized_metadata'] for m in r.iter_metadata()]
+            texts += [c.metadata['offered_qos_profiles'] for c in r.get_summary().channels.values()]
+        assert len(texts) == 4
+    for text in texts:
+        assert text == yaml.safe_dump(yaml.safe_load(text), sort_keys=False)
