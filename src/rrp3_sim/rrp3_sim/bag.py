@@ -434,9 +434,10 @@ class BagWriter:
     def write_ordered_many(self, messages: Iterable[tuple]) -> None:
         """write_ordered(topic, t_ns, raw) for each of messages, in order, into
         the same file, without the per-message calls: a topic's first message
-        (its channel) and a message at which the topic's QoS is asked again
-        take write_ordered's path, the others are checked and counted here
-        and written in batches (_Mcap.write_many). The fast mode writes its
+        (its channel) and the messages of a topic whose QoS the graph has not
+        yet given (asked again every QOS_ASK_EVERY) take write_ordered's path,
+        the others are checked and counted here and written in batches
+        (_Mcap.write_many). The fast mode writes its
         whole bag with one call. BagError as write_ordered, for the first
         message out of order (the ones before it are written)."""
         if self._pending:
@@ -456,11 +457,18 @@ class BagWriter:
             self._end = last
             self._newest = last if self._newest is None else max(self._newest, last)
             batch = []
+        ready: dict = {}          # topic -> (channel, trim, type): nothing left to open or ask
+
+        def readiness(topic: str):
+            t = topics[topic]
+            if t.channel is None or t.trim is None or (not t.qos and t.asked < QOS_ASKS):
+                return None
+            r = ready[topic] = (t.channel, t.trim, t.typename)
+            return r
         try:
             for topic, t_ns, raw in messages:
-                t = topics[topic]
-                if (t.channel is None or t.trim is None or
-                        (not t.qos and t.asked < QOS_ASKS and written[topic] % QOS_ASK_EVERY == 0)):
+                r = ready.get(topic) or readiness(topic)
+                if r is None:                        # its channel to open, or its QoS to ask
                     write_batch()                    # what came before, then this one alone
                     self.write_ordered(topic, t_ns, raw)
                     seq, last = self._seq, self._last
@@ -469,12 +477,12 @@ class BagWriter:
                 if last is not None and t_ns < last:
                     raise BagError(f'{topic}: log time {t_ns} ns before {last} ns '
                                    '(write_ordered takes non-decreasing log times; use write)')
-                if t.trim:
-                    raw = bytes(raw[:cdr_length(t.typename, raw)])
+                if r[1]:
+                    raw = bytes(raw[:cdr_length(r[2], raw)])
                 seq += 1
                 written[topic] += 1
                 counts[topic] += 1
-                batch.append((t.channel, seq, t_ns, raw))
+                batch.append((r[0], seq, t_ns, raw))
                 last = t_ns
         finally:
             write_batch()

@@ -23,6 +23,8 @@ as a lockstep simulator applies it after lockstep_timeout.
 """
 from __future__ import annotations
 
+import array
+import itertools
 import json
 import time
 from pathlib import Path
@@ -122,6 +124,15 @@ def _stamps(items) -> tuple:
     return st[:, 0], st[:, 1]
 
 
+def _rows(col: list) -> np.ndarray:
+    """N equally long rows of floats (array.array or tuples) as an N x n array."""
+    if col and isinstance(col[0], array.array):       # their buffers, joined: no per-float work
+        return np.frombuffer(b''.join(col), dtype=float).reshape(len(col), -1)
+    width = len(col[0]) if col else 0
+    return np.fromiter(itertools.chain.from_iterable(col), dtype=float,
+                       count=len(col) * width).reshape(len(col), width)
+
+
 def _encoded(run: Lockstep, topic: str) -> list:
     """The CDR messages of one topic, in step order (answered steps only for
     the controller's topics), as the nodes serialise them."""
@@ -134,19 +145,19 @@ def _encoded(run: Lockstep, topic: str) -> list:
                .float64_sequence('position', 3).float64_sequence('velocity', 3)
                .float64_sequence('effort', 3))
         return lay.encode({'stamp.sec': sec, 'stamp.nanosec': nsec,
-                           'position': [s.position for s in states],
-                           'velocity': [s.velocity for s in states],
-                           'effort': [s.effort for s in states]})
+                           'position': _rows([s.position for s in states]),
+                           'velocity': _rows([s.velocity for s in states]),
+                           'effort': _rows([s.effort for s in states])})
     if topic == itf.WRENCH:
         lay = Layout().header(itf.BASE_FRAME).float64('force', 3).float64('torque', 3)
         return lay.encode({'stamp.sec': sec, 'stamp.nanosec': nsec,
-                           'force': [s.force for s in states],
+                           'force': _rows([s.force for s in states]),
                            'torque': np.zeros((len(states), 3))})
     if topic == itf.EE_POSE:
         lay = Layout().header(itf.BASE_FRAME).float64('position', 3).float64('orientation', 4)
         return lay.encode({'stamp.sec': sec, 'stamp.nanosec': nsec,
-                           'position': [s.ee_position for s in states],
-                           'orientation': [s.ee_orientation for s in states]})
+                           'position': _rows([s.ee_position for s in states]),
+                           'orientation': _rows([s.ee_orientation for s in states])})
     if topic == itf.CLOCK:
         return Layout().time('clock').encode({'clock.sec': sec, 'clock.nanosec': nsec})
     raise FastRunError(f'{topic}: not a topic of the suite')
@@ -166,7 +177,7 @@ def _answer_messages(topic: str, got: list) -> list:
                    .uint32('size', 3).uint32('stride', 3).uint32('data_offset', 0)
                    .float64_sequence('data', 3))
             enc = lay.encode({'label': [got[j].tag.encode() for j in idx],
-                              'data': [got[j].effort for j in idx]})
+                              'data': _rows([got[j].effort for j in idx])})
             for j, r in zip(idx, enc):
                 raws[j] = r
         return raws
@@ -184,11 +195,12 @@ def _answer_messages(topic: str, got: list) -> list:
            else lay.uint32('parameter_estimate.count', 0))
     return lay.encode({
         'stamp.sec': sec, 'stamp.nanosec': nsec,
-        'reference': [a.reference for a in got], 'measurement': [a.measurement for a in got],
-        'error': [a.error for a in got], 'effort': [a.effort for a in got],
-        'force_desired': [a.force_desired for a in got] if forced else zeros,
-        'force_measured': [a.force_measured for a in got] if forced else zeros,
-        **({'parameter_estimate': [a.parameter_estimate for a in got]} if n_pe else {})})
+        'reference': _rows([a.reference for a in got]),
+        'measurement': _rows([a.measurement for a in got]),
+        'error': _rows([a.error for a in got]), 'effort': _rows([a.effort for a in got]),
+        'force_desired': _rows([a.force_desired for a in got]) if forced else zeros,
+        'force_measured': _rows([a.force_measured for a in got]) if forced else zeros,
+        **({'parameter_estimate': _rows([a.parameter_estimate for a in got])} if n_pe else {})})
 
 
 def _in_log_order(run: Lockstep, state_topics: list, answer_topics: list, raws: dict):
