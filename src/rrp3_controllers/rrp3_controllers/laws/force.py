@@ -34,7 +34,7 @@ import numpy as np
 from .. import validation as v
 from ..trajectory import components
 from .base import LawOutput, Measurement
-from .task import (TaskSpaceLaw, clip_effort, diagonal_gains, mat_t_vec, mat_vec, robust_solve,
+from .task import (TaskSpaceLaw, clip_effort, diagonal_gains, mat_t_vec, mat_vec,
                    solve_components)
 
 #: Anti-windup: each axis of the integral term K_I int (f_d - f_e) dt, a
@@ -51,16 +51,21 @@ def measured_force(law: str, m: Measurement) -> np.ndarray:
     return np.asarray(m.force, dtype=float)
 
 
-def inner_motion_loop(robot, m: Measurement, J: np.ndarray, bias: np.ndarray,
-                      xdd: np.ndarray, f: np.ndarray) -> np.ndarray:
+def inner_motion_loop(robot, dynamics, q: list, qd: list, J: list, bias: list, xdd: list,
+                      f: list) -> np.ndarray:
     """u = B y + n + J^T f_e, y = J^-1 (xdd - J' q') (Siciliano eqs. 9.50-9.51, clipped):
     with an exact model the end-effector's acceleration is xdd [m/s^2, base
-    frame] whatever the measured contact force f (sensor convention, f_e = -f)."""
-    y = robust_solve(J, xdd - bias)
+    frame] whatever the measured contact force f (sensor convention, f_e = -f).
+
+    On floats (see task.py): q, qd, the bias J' q' (task.TaskSpaceLaw._task_state),
+    xdd and f 3 numbers each, J 9 (row-major); ``dynamics`` is the robot's
+    'newton_euler' kernel.
+    """
+    y = solve_components(J, [xdd[i] - bias[i] for i in range(3)])
     # B y + n - J_P^T f = B y + n + J^T f_e: the same as
     # robot.inverse_dynamics(q, q', y, f_ext=f), without a second pass over the chain.
-    u = robot.inverse_dynamics(m.q, m.qd, y) - J.T @ f
-    return clip_effort(robot, u)
+    tau, jf = dynamics(q, qd, y), mat_t_vec(J, f)
+    return clip_effort(robot, [tau[i] - jf[i] for i in range(3)])
 
 
 class ForceLaw(TaskSpaceLaw):
@@ -92,11 +97,8 @@ class ForceLaw(TaskSpaceLaw):
         """u = B y + n + J^T f_e with y = J^-1 (M_d^-1 a - J' q') (eqs. 9.50-9.51),
         on floats (J: 9 numbers row-major, the others 3)."""
         md = self._md
-        y = solve_components(J, [a[i] / md[i] - bias[i] for i in range(3)])
-        # B y + n - J_P^T f = B y + n + J^T f_e: the same as
-        # robot.inverse_dynamics(q, q', y, f_ext=f), without a second pass over the chain.
-        tau, jf = self._dynamics(q, qd, y), mat_t_vec(J, f)
-        return clip_effort(self.robot, [tau[i] - jf[i] for i in range(3)])
+        return inner_motion_loop(self.robot, self._dynamics, q, qd, J, bias,
+                                 [a[i] / md[i] for i in range(3)], f)
 
 
 class _Integrator:

@@ -25,8 +25,9 @@ import numpy as np
 
 from .. import validation as v
 from .base import LawOutput, Measurement
+from ..trajectory import components
 from .force import MAX_DT, inner_motion_loop, measured_force
-from .task import TaskSpaceLaw, diagonal_gains, task_kinematics
+from .task import TaskSpaceLaw, diagonal_gains, mat_vec
 
 
 class Impedance(TaskSpaceLaw):
@@ -55,14 +56,20 @@ class Impedance(TaskSpaceLaw):
         self.md = v.vector('md', md, 3, positive=True)
         self.kd = diagonal_gains('kd', kd)
         self.kp = diagonal_gains('kp', kp)
+        self._md, self._kd, self._kp = self.md.tolist(), self.kd.tolist(), self.kp.tolist()
 
     def compute(self, m: Measurement) -> LawOutput:
+        # On floats, as the force laws (see task.py).
         f = measured_force(self.name, m)
-        x_d, xd_d, xdd_d = self.reference(m.t)
-        x, J, bias = task_kinematics(self.robot, m.q, m.qd)
-        e = x_d - x
-        xdd = xdd_d + (self.kd * (xd_d - J @ m.qd) + self.kp * e + f) / self.md
-        return LawOutput(inner_motion_loop(self.robot, m, J, bias, xdd, f), x_d, x, e, None, f)
+        fl = f.tolist()
+        x_d, xd_d, xdd_d = components(self.reference, m.t)
+        q, qd, x, J, bias = self._task_state(m)
+        v, md, kd, kp = mat_vec(J, qd), self._md, self._kd, self._kp
+        e = [x_d[i] - x[i] for i in range(3)]
+        xdd = [xdd_d[i] + (kd[i] * (xd_d[i] - v[i]) + kp[i] * e[i] + fl[i]) / md[i]
+               for i in range(3)]
+        u = inner_motion_loop(self.robot, self._dynamics, q, qd, J, bias, xdd, fl)
+        return LawOutput(u, np.array(x_d), np.array(x), np.array(e), None, f)
 
 
 class Admittance(TaskSpaceLaw):
@@ -95,30 +102,48 @@ class Admittance(TaskSpaceLaw):
         self.kp = diagonal_gains('kp', kp)
         self.kp_inner = diagonal_gains('kp_inner', kp_inner)
         self.kd_inner = diagonal_gains('kd_inner', kd_inner)
+        self._md, self._kd, self._kp = self.md.tolist(), self.kd.tolist(), self.kp.tolist()
+        self._kp_inner, self._kd_inner = self.kp_inner.tolist(), self.kd_inner.tolist()
         self.reset()
 
+    # The filter state lives in floats (_z, _zd); z and zd show it as arrays.
+    @property
+    def z(self) -> np.ndarray:
+        """x_d - x_c [m, base frame]."""
+        return np.array(self._z)
+
+    @property
+    def zd(self) -> np.ndarray:
+        """Its rate [m/s]."""
+        return np.array(self._zd)
+
     def reset(self) -> None:
-        self.z = np.zeros(3)            #: x_d - x_c [m]
-        self.zd = np.zeros(3)           #: its rate [m/s]
+        self._z = [0.0, 0.0, 0.0]
+        self._zd = [0.0, 0.0, 0.0]
         self.t: Optional[float] = None
 
     def take_state(self, old) -> None:
         if type(old) is type(self):
-            self.z, self.zd, self.t = old.z, old.zd, old.t
+            self._z, self._zd, self.t = old._z, old._zd, old.t
 
     def compute(self, m: Measurement) -> LawOutput:
+        # On floats, as the force laws (see task.py).
         f = measured_force(self.name, m)
-        x_d, xd_d, xdd_d = self.reference(m.t)
-        zdd = (-f - self.kd * self.zd - self.kp * self.z) / self.md
+        fl = f.tolist()
+        x_d, xd_d, xdd_d = components(self.reference, m.t)
+        md, kd, kp, z, zd = self._md, self._kd, self._kp, self._z, self._zd
+        zdd = [(-fl[i] - kd[i] * zd[i] - kp[i] * z[i]) / md[i] for i in range(3)]
         if self.t is not None and m.t > self.t:
             dt = min(m.t - self.t, MAX_DT)
-            self.zd = self.zd + zdd * dt
-            self.z = self.z + self.zd * dt
+            zd = self._zd = [zd[i] + zdd[i] * dt for i in range(3)]
+            z = self._z = [z[i] + zd[i] * dt for i in range(3)]
         self.t = m.t
-        x, J, bias = task_kinematics(self.robot, m.q, m.qd)
-        x_c, xd_c, xdd_c = x_d - self.z, xd_d - self.zd, xdd_d - zdd
-        xdd = xdd_c + self.kd_inner * (xd_c - J @ m.qd) + self.kp_inner * (x_c - x)
-        return LawOutput(inner_motion_loop(self.robot, m, J, bias, xdd, f), x_d, x, x_d - x,
+        q, qd, x, J, bias = self._task_state(m)
+        v, ki, kdi = mat_vec(J, qd), self._kp_inner, self._kd_inner
+        xdd = [(xdd_d[i] - zdd[i]) + kdi[i] * ((xd_d[i] - zd[i]) - v[i])
+               + ki[i] * ((x_d[i] - z[i]) - x[i]) for i in range(3)]
+        u = inner_motion_loop(self.robot, self._dynamics, q, qd, J, bias, xdd, fl)
+        return LawOutput(u, np.array(x_d), np.array(x), np.array([x_d[i] - x[i] for i in range(3)]),
                          None, f)
 
 
@@ -173,25 +198,37 @@ class HybridForceMotion(TaskSpaceLaw):
         self.force_kd = v.scalar('force_kd', force_kd, minimum=0.0)
         self.f_desired = v.vector('f_desired', f_desired, 3)
         self.constraint = v.vector('constraint_normal', constraint_normal, 3)
-        self.n = unit_normal(self.constraint, self.f_desired)
+        self._kp, self._kd = self.kp.tolist(), self.kd.tolist()
+        self._constraint_frame(self.f_desired)
+
+    def _constraint_frame(self, f) -> None:
+        self.n = unit_normal(self.constraint, f)
         self.P = np.eye(3) - np.outer(self.n, self.n)
+        self._n, self._P = self.n.tolist(), self.P.reshape(-1).tolist()
 
     def set_force_desired(self, f) -> None:
         """f_desired [N, base frame, sensor convention]; the normal follows it
         when constraint_normal is (0, 0, 0)."""
         f = v.vector('force reference', f, 3)
-        self.n = unit_normal(self.constraint, f)
-        self.P = np.eye(3) - np.outer(self.n, self.n)
+        self._constraint_frame(f)
         self.f_desired = f
 
     def compute(self, m: Measurement) -> LawOutput:
+        # On floats, as the force laws (see task.py).
         f = measured_force(self.name, m)
-        x_d, xd_d, xdd_d = self.reference(m.t)
-        x, J, bias = task_kinematics(self.robot, m.q, m.qd)
-        xd = J @ m.qd
-        n = self.n
-        motion = self.P @ (xdd_d + self.kd * (xd_d - xd) + self.kp * (x_d - x))
-        force = self.force_kp * float((f - self.f_desired) @ n) - self.force_kd * float(xd @ n)
-        u = inner_motion_loop(self.robot, m, J, bias, motion + force * n, f)
-        reference = self.P @ x_d + n * float(n @ x)
-        return LawOutput(u, reference, x, reference - x, self.f_desired.copy(), f)
+        fl = f.tolist()
+        x_d, xd_d, xdd_d = components(self.reference, m.t)
+        q, qd, x, J, bias = self._task_state(m)
+        xd = mat_vec(J, qd)
+        n, P, kp, kd, fd = self._n, self._P, self._kp, self._kd, self.f_desired.tolist()
+        motion = mat_vec(P, [xdd_d[i] + kd[i] * (xd_d[i] - xd[i]) + kp[i] * (x_d[i] - x[i])
+                             for i in range(3)])
+        force = (self.force_kp * sum((fl[i] - fd[i]) * n[i] for i in range(3))
+                 - self.force_kd * sum(xd[i] * n[i] for i in range(3)))
+        u = inner_motion_loop(self.robot, self._dynamics, q, qd, J, bias,
+                              [motion[i] + force * n[i] for i in range(3)], fl)
+        px, nx = mat_vec(P, x_d), sum(n[i] * x[i] for i in range(3))
+        reference = [px[i] + n[i] * nx for i in range(3)]
+        return LawOutput(u, np.array(reference), np.array(x),
+                         np.array([reference[i] - x[i] for i in range(3)]),
+                         self.f_desired.copy(), f)

@@ -111,6 +111,65 @@ def test_adaptive_with_the_exact_model_is_computed_torque_like_and_keeps_pi(robo
     np.testing.assert_array_equal(out.parameter_estimate, law.pi0)
 
 
+def _inner_numpy(robot, q, qd, J, bias, xdd, f):
+    """Siciliano eqs. 9.50-9.51 with numpy: u = B y + n - J^T f, y = J^-1 (xdd - J' q')."""
+    from rrp3_controllers.laws.task import robust_solve
+    y = robust_solve(J, xdd - bias)
+    return np.clip(robot.inverse_dynamics(q, qd, y) - J.T @ f, -robot.effort_limit,
+                   robot.effort_limit)
+
+
+@pytest.mark.parametrize('name', ('impedance', 'admittance', 'hybrid_force_motion'))
+def test_interaction_laws_are_their_equations_in_numpy(name, robot, defaults):
+    """The laws (on floats) against their equations written with numpy arrays
+    (secs. 9.3, 9.4, 9.7), over a moving reference at random states and forces,
+    with the admittance filter's state integrated alongside."""
+    from rrp3_controllers.laws.force import MAX_DT
+    from rrp3_controllers.laws.task import task_kinematics
+    rng = np.random.default_rng(7)
+    p = defaults(name)
+    law = LAWS[name](robot, **p)
+    law.set_reference(point_to_point([0.4, -0.4, 0.2], [0.45, -0.5, 0.15], 0.0, 0.5))
+    z, zd, t_last = np.zeros(3), np.zeros(3), None
+    for t in np.cumsum(rng.uniform(0.0005, 0.02, 60)):
+        q, qd = rng.uniform(-0.5, 0.5, 3) + [0.0, -0.1, 0.0], rng.uniform(-1, 1, 3)
+        f = rng.uniform(-20, 20, 3)
+        x_d, xd_d, xdd_d = law.reference(t)
+        x, J, bias = task_kinematics(robot, q, qd)
+        ref, err = x_d, x_d - x
+        if name == 'impedance':
+            md, kd, kp = (np.array(p[k]) for k in ('md', 'kd', 'kp'))
+            xdd = xdd_d + (kd * (xd_d - J @ qd) + kp * (x_d - x) + f) / md
+        elif name == 'admittance':
+            md, kd, kp, kpi, kdi = (np.array(p[k]) for k in ('md', 'kd', 'kp', 'kp_inner',
+                                                              'kd_inner'))
+            zdd = (-f - kd * zd - kp * z) / md
+            if t_last is not None:
+                dt = min(t - t_last, MAX_DT)
+                zd = zd + zdd * dt
+                z = z + zd * dt
+            t_last = t
+            xdd = (xdd_d - zdd) + kdi * ((xd_d - zd) - J @ qd) + kpi * ((x_d - z) - x)
+        else:
+            n, P = law.n, np.eye(3) - np.outer(law.n, law.n)
+            kp, kd, fd = np.array(p['kp']), np.array(p['kd']), np.array(p['f_desired'])
+            xd = J @ qd
+            a = P @ (xdd_d + kd * (xd_d - xd) + kp * (x_d - x))
+            xdd = a + (p['force_kp'] * ((f - fd) @ n) - p['force_kd'] * (xd @ n)) * n
+            ref = P @ x_d + n * (n @ x)
+            err = ref - x
+        out = law.compute(Measurement(t, q, qd, f))
+        np.testing.assert_allclose(out.effort, _inner_numpy(robot, q, qd, J, bias, xdd, f),
+                                   rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(out.reference, ref, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(out.measurement, x, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(out.error, err, rtol=0, atol=1e-14)
+        np.testing.assert_array_equal(out.force_measured, f)
+    if name == 'admittance':
+        np.testing.assert_allclose(law.z, z, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(law.zd, zd, rtol=1e-12, atol=1e-15)
+
+
 def test_adaptive_is_its_equations_on_the_numpy_regressor(robot, defaults):
     """The law (on floats and the 'regressor' kernel) against sec. 8.5.4 written
     with numpy and rrp3_description.regressor, over a moving reference, with
