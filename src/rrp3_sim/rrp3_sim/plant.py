@@ -89,14 +89,42 @@ class Plant:
         self._fd = robot.kernel('forward_dynamics')
         self._fd_f = robot.kernel('forward_dynamics', 3)
         self._ee_velocity = robot.kernel('ee_velocity')
-        self.q = q0.copy()
-        self.qd = qd0.copy()
+        # The state is kept as lists of floats (what the step computes on);
+        # q, qd, effort and contact_force give it as arrays.
+        self._q, self._qd = q0.tolist(), qd0.tolist()
         self.k = 0
-        self.effort = np.zeros(n)
+        self._u = [0.0] * n
         self._no_contact = np.zeros(3)
         self._no_contact.flags.writeable = False    # shared by every step without contact
-        self.contact_force = self._no_contact
+        self._contact: Optional[tuple] = None       # the wall's force at (q, qd), or None
+        self._contact_wall = None                   # the wall it was computed with
         self._update_contact()
+
+    # -- the state as arrays ---------------------------------------------
+    @property
+    def q(self) -> np.ndarray:
+        """rad | m, joint order (a new array)."""
+        return np.array(self._q)
+
+    @property
+    def qd(self) -> np.ndarray:
+        """rad/s | m/s (a new array)."""
+        return np.array(self._qd)
+
+    @property
+    def effort(self) -> np.ndarray:
+        """N m | N: the saturated effort applied over the last step (a new array)."""
+        return np.array(self._u)
+
+    @property
+    def contact_force(self) -> np.ndarray:
+        """N, base frame: the wall's force on the end-effector (zeros without contact)."""
+        return self._no_contact if self._contact is None else np.array(self._contact)
+
+    def components(self) -> tuple:
+        """(q, qd, effort, contact force or None) as lists / a tuple of floats:
+        the state without arrays, for a caller that works on floats. Not to be modified."""
+        return self._q, self._qd, self._u, self._contact
 
     # -- the model -------------------------------------------------------
     # The step runs on Python floats (lists of components) and the robot's
@@ -125,6 +153,14 @@ class Plant:
         f = self._wall_force(q, qd)
         return self._fd(q, qd, u) if f is None else self._fd_f(q, qd, u, list(f))
 
+    def _first_acc(self, q: list, qd: list, u: list) -> tuple:
+        """_acc at the current state: the wall's force there was computed at the
+        end of the last step (contact_force), with this wall; it is not computed again."""
+        if self._contact_wall is not self.wall:
+            return self._acc(q, qd, u)
+        f = self._contact
+        return self._fd(q, qd, u) if f is None else self._fd_f(q, qd, u, list(f))
+
     # -- stepping --------------------------------------------------------
     def step(self, tau) -> None:
         """Advance one step with the effort tau held (zero-order hold).
@@ -136,11 +172,11 @@ class Plant:
         # clip to the effort limit; NaN passes through and is caught below
         u = [t if t != t else (m if t > m else (-m if t < -m else t))
              for t, m in zip(tau, self._limit_list, strict=True)]
-        q, qd, h = self.q.tolist(), self.qd.tolist(), self.h
+        q, qd, h = self._q, self._qd, self.h
         acc = self._fd if self.wall is None else self._acc
         if self.integrator == 'rk4':
             hh = 0.5 * h
-            a1 = acc(q, qd, u)
+            a1 = self._first_acc(q, qd, u)
             q2 = [x + hh * v for x, v in zip(q, qd)]
             v2 = [v + hh * a for v, a in zip(qd, a1)]
             a2 = acc(q2, v2, u)
@@ -154,7 +190,7 @@ class Plant:
             qn = [x + h6 * (v1 + 2.0 * (w2 + w3) + w4) for x, v1, w2, w3, w4 in zip(q, qd, v2, v3, v4)]
             vn = [v + h6 * (b1 + 2.0 * (b2 + b3) + b4) for v, b1, b2, b3, b4 in zip(qd, a1, a2, a3, a4)]
         else:
-            a = acc(q, qd, u)
+            a = self._first_acc(q, qd, u)
             vn = [v + h * b for v, b in zip(qd, a)]
             qn = [x + h * v for x, v in zip(q, vn)]
         if not all(map(math.isfinite, qn + vn)):
@@ -162,11 +198,9 @@ class Plant:
                 f'non-finite state after step {self.k + 1} (t = {(self.k + 1) * h:.6f} s) '
                 f'from q = {q}, qd = {qd}, effort = {u}')
         self._stop(qn, vn)
-        self.q, self.qd = np.array(qn), np.array(vn)
-        self.effort = np.array(u)
+        self._q, self._qd, self._u = qn, vn, u
         self.k += 1
-        f = self._wall_force(qn, vn)
-        self.contact_force = self._no_contact if f is None else np.array(f)
+        self._contact, self._contact_wall = self._wall_force(qn, vn), self.wall
 
     def _stop(self, q: list, qd: list) -> None:
         """Inelastic joint stops, in place: project q onto the limits."""
@@ -182,8 +216,7 @@ class Plant:
                     qd[i] = 0.0
 
     def _update_contact(self) -> None:
-        f = self.wall_force(self.q, self.qd)
-        self.contact_force = self._no_contact if f is None else f
+        self._contact, self._contact_wall = self._wall_force(self._q, self._qd), self.wall
 
     # -- reading ---------------------------------------------------------
     @property

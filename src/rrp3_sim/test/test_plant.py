@@ -155,3 +155,45 @@ def test_force_sensor_filter_and_noise_are_reproducible():
     rb = np.array([b.measure(f) for _ in range(2000)])
     assert np.array_equal(ra, rb)
     assert ra[:, 1].std() == pytest.approx(0.5, rel=0.1)
+
+
+@pytest.mark.parametrize('integrator', ['rk4', 'semi_implicit_euler'])
+def test_step_is_its_integrator_on_the_public_model_bit_for_bit(robot, integrator):
+    """In and out of contact, the step equals its integrator written with
+    Plant.acceleration (which computes the wall's force afresh): the first
+    stage's reuse of the last contact force changes nothing, and a wall
+    replaced between steps (a parameter change) is the one the next step uses."""
+    q0 = np.array([0.0, -0.15, 0.0])
+    p0 = robot.ee_position(q0)            # pushing q2 up moves the end-effector to -y
+    wall = Wall(tuple(p0 - [0.0, 0.005, 0.0]), (0.0, 1.0, 0.0), 2000.0, 20.0)
+    plant = Plant(robot, integrator=integrator, q0=q0, wall=wall)
+    q, qd, h = plant.q, plant.qd, plant.h
+    contacts = 0
+    for k in range(600):
+        if k == 300:
+            plant.wall = Wall(tuple(p0 - [0.0, 0.002, 0.0]), (0.0, 1.0, 0.0), 5000.0, 0.0)
+        u = robot.gravity(q) + [0.1 * math.sin(k * 0.01), 30.0 if k < 450 else -30.0, 0.0]
+        acc = lambda x, v: plant.acceleration(x, v, u)  # noqa: E731
+        if integrator == 'rk4':
+            a1 = acc(q, qd)
+            v2 = qd + 0.5 * h * a1
+            a2 = acc(q + 0.5 * h * qd, v2)
+            v3 = qd + 0.5 * h * a2
+            a3 = acc(q + 0.5 * h * v2, v3)
+            v4 = qd + h * a3
+            a4 = acc(q + h * v3, v4)
+            q, qd = (q + h / 6.0 * (qd + 2.0 * (v2 + v3) + v4),
+                     qd + h / 6.0 * (a1 + 2.0 * (a2 + a3) + a4))
+        else:
+            qd = qd + h * acc(q, qd)
+            q = q + h * qd
+        lo, hi = np.asarray(robot.lower), np.asarray(robot.upper)
+        qd = np.where(((q < lo) & (qd < 0.0)) | ((q > hi) & (qd > 0.0)), 0.0, qd)
+        q = np.clip(q, lo, hi)
+        plant.step(u)
+        np.testing.assert_array_equal(plant.q, q)
+        np.testing.assert_array_equal(plant.qd, qd)
+        f = plant.wall_force(q, qd)
+        np.testing.assert_array_equal(plant.contact_force, np.zeros(3) if f is None else f)
+        contacts += f is not None
+    assert 50 < contacts < 550          # both in and out of contact
