@@ -65,7 +65,7 @@ def ns_to_stamp(ns: int) -> tuple[int, int]:
 
 def make_tag(stamp_ns: int) -> str:
     """The label that ties a command to the JointState stamped ``stamp_ns``."""
-    sec, nsec = ns_to_stamp(stamp_ns)
+    sec, nsec = divmod(int(stamp_ns), 1_000_000_000)     # ns_to_stamp, inlined (once per step)
     return f'{TAG_PREFIX}{sec}.{nsec:09d}'
 
 

@@ -89,6 +89,29 @@ def typestore():
     return _TYPESTORE
 
 
+_TYPE_HASHES: dict = {}
+
+
+def type_hash(typename: str) -> str:
+    """The type's RIHS01 hash (typestore().hash_rihs01), computed once per type."""
+    h = _TYPE_HASHES.get(typename)
+    if h is None:
+        h = _TYPE_HASHES[typename] = typestore().hash_rihs01(typename)
+    return h
+
+
+_MESSAGE_DEFINITIONS: dict = {}
+
+
+def message_definition(typename: str) -> bytes:
+    """The type's ros2msg schema text (typestore().generate_msgdef), made once per type."""
+    d = _MESSAGE_DEFINITIONS.get(typename)
+    if d is None:
+        msgdef, _ = typestore().generate_msgdef(typename, ros_version=2)
+        d = _MESSAGE_DEFINITIONS[typename] = msgdef.encode()
+    return d
+
+
 def cdr_length(typename: str, raw: bytes) -> int:
     """The length of the CDR message in raw, without trailing padding.
 
@@ -270,14 +293,12 @@ class _Mcap:
         self._direct = _direct_writer(self._w)
 
     def channel(self, t: _Topic) -> int:
-        ts = typestore()
         if t.typename not in self._schemas:
-            msgdef, _ = ts.generate_msgdef(t.typename, ros_version=2)
             self._schemas[t.typename] = self._w.register_schema(t.typename, 'ros2msg',
-                                                                msgdef.encode())
+                                                                message_definition(t.typename))
         return self._w.register_channel(t.name, 'cdr', self._schemas[t.typename], {
             'offered_qos_profiles': qos_yaml(t.qos),
-            'topic_type_hash': ts.hash_rihs01(t.typename)})
+            'topic_type_hash': type_hash(t.typename)})
 
     def write(self, channel: int, seq: int, t_ns: int, raw: bytes) -> None:
         if self._direct is not None:
@@ -519,7 +540,6 @@ class BagWriter:
     def metadata(self) -> dict:
         """The bag's metadata as rosbag2 Jazzy writes it (metadata.yaml's
         ``rosbag2_bagfile_information``)."""
-        ts = typestore()
         start = self._start or 0
         duration = (self._end - self._start) if self._start is not None else 0
         count = sum(self._counts.values())
@@ -533,7 +553,7 @@ class BagWriter:
                 'topic_metadata': {
                     'name': t.name, 'type': t.typename, 'serialization_format': 'cdr',
                     'offered_qos_profiles': dump_qos_v9(list(t.qos)),
-                    'type_description_hash': ts.hash_rihs01(t.typename)},
+                    'type_description_hash': type_hash(t.typename)},
                 'message_count': self._counts[t.name]} for t in self._topics.values()],
             'compression_format': '',
             'compression_mode': '',

@@ -2,8 +2,7 @@
 from __future__ import annotations
 
 import abc
-from dataclasses import dataclass
-from typing import Callable, ClassVar, Optional
+from typing import Callable, ClassVar, NamedTuple, Optional
 
 import numpy as np
 
@@ -16,8 +15,10 @@ JOINT = 'joint'
 TASK = 'task'
 
 
-@dataclass(frozen=True)
-class Measurement:
+# Measurement and LawOutput are immutable named tuples rather than frozen
+# dataclasses: one of each is made per control step, and a frozen dataclass's
+# __init__ (object.__setattr__ per field) costs several times a tuple's.
+class Measurement(NamedTuple):
     """What a law sees at one instant."""
 
     t: float                         #: s (the JointState stamp)
@@ -28,8 +29,7 @@ class Measurement:
     (/ft_sensor/wrench), or None when no measurement has arrived."""
 
 
-@dataclass(frozen=True)
-class LawOutput:
+class LawOutput(NamedTuple):
     """A law's effort and the quantities it regulated, for ~/state."""
 
     effort: np.ndarray               #: N m | N, per joint
