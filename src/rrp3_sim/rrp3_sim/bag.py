@@ -18,12 +18,14 @@ Jazzy typestore, plus rrp3_msgs registered from its installed .msg files.
 from __future__ import annotations
 
 import heapq
+from collections import Counter
 import sqlite3
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable, Optional, Sequence
 
+import numpy as np
 import yaml
 from rosbags.interfaces import Qos
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
@@ -234,47 +236,69 @@ def _direct_writer(w):
         if buf.tell() > chunk_size:
             finalize()
 
-    def many(batch: list) -> None:
-        """direct() for each (channel, seq, t_ns, raw) of batch, in order: the
-        same bytes, one join and one buffer write per chunk."""
-        j, n = 0, len(batch)
+    heads_dtype = np.dtype([('op', 'u1'), ('len', '<u8'), ('channel', '<u2'), ('seq', '<u4'),
+                            ('log', '<u8'), ('publish', '<u8')])        # _MESSAGE_HEAD's layout
+
+    def many(channels: list, seq0: int, times: list, raws: list) -> None:
+        """direct(channels[k], seq0 + 1 + k, times[k], raws[k]) for each k, in
+        order: the same bytes, with the heads, offsets and indexes of a chunk's
+        messages computed at once and one buffer write per chunk."""
+        n = len(raws)
+        if n == 0:
+            return
+        tt = np.asarray(times, dtype=np.int64)
+        if int(tt.min()) < 0 or seq0 + n >= 2**32:      # what struct.pack would refuse
+            for k in range(n):
+                direct(channels[k], seq0 + 1 + k, times[k], raws[k])
+            return
+        ch = np.asarray(channels, dtype=np.int64)
+        size = np.fromiter(map(len, raws), dtype=np.int64, count=n) + 31    # head + data
+        ends = np.cumsum(size)                      # offsets from the first message's start
+        j = 0
         while j < n:
             c = chunks
             buf = c.record_writer._buffer
-            pos = buf.tell()
-            pieces = []
-            put = pieces.append
-            indices = c.message_indices
-            start = j
-            while j < n:                 # the messages of this chunk (the last one tips it over)
-                channel, seq, t_ns, raw = batch[j]
-                j += 1
-                index = indices.get(channel)
-                if index is None:
-                    index = indices[channel] = Index(channel_id=channel, records=[])
-                index.records.append((t_ns, pos))
-                put(head(opcode, 22 + len(raw), channel, seq, t_ns, t_ns))
-                put(raw)
-                pos += 31 + len(raw)     # the head's 9 + 22 bytes, then the data
-                if pos > chunk_size:
-                    break
+            pos0, base = buf.tell(), (int(ends[j - 1]) if j else 0)
+            # This chunk ends with the first message whose end passes chunk_size.
+            stop = min(int(np.searchsorted(ends, chunk_size - pos0 + base, side='right')) + 1, n)
+            seg = slice(j, stop)
+            m = stop - j
+            starts = ends[seg] - size[seg] + (pos0 - base)          # in the chunk's buffer
+            heads = np.empty(m, dtype=heads_dtype)
+            heads['op'] = opcode
+            heads['len'] = size[seg] - 9
+            heads['channel'] = ch[seg]
+            heads['seq'] = np.arange(seq0 + 1 + j, seq0 + 1 + stop)
+            heads['log'] = heads['publish'] = tt[seg]
+            hb = heads.tobytes()
+            pieces: list = [None] * (2 * m)
+            pieces[0::2] = [hb[i:i + 31] for i in range(0, 31 * m, 31)]
+            pieces[1::2] = raws[j:stop]
             buf.write(b''.join(pieces))
-            times = [b[2] for b in batch[start:j]]
-            lo, hi = min(times), max(times)
-            for b in batch[start:j]:
-                counts[b[0]] += 1
+            chs, ts = ch[seg], tt[seg]
+            ids, first = np.unique(chs, return_index=True)
+            indices = c.message_indices
+            for cid in ids[np.argsort(first)].tolist():     # in order of first appearance
+                index = indices.get(cid)
+                if index is None:
+                    index = indices[cid] = Index(channel_id=cid, records=[])
+                mask = chs == cid
+                index.records.extend(zip(ts[mask].tolist(), starts[mask].tolist()))
+                counts[cid] += int(mask.sum())
+            lo, hi = int(ts.min()), int(ts.max())
             if stats.message_count == 0 or lo < stats.message_start_time:
                 stats.message_start_time = lo
             if hi > stats.message_end_time:
                 stats.message_end_time = hi
-            stats.message_count += j - start
+            stats.message_count += m
             if c.num_messages == 0 or lo < c.message_start_time:
                 c.message_start_time = lo
             if hi > c.message_end_time:
                 c.message_end_time = hi
-            c.num_messages += j - start
-            if pos > chunk_size:
+            c.num_messages += m
+            if buf.tell() > chunk_size:
                 finalize()
+            j = stop
     direct.many = many
     return direct
 
@@ -307,13 +331,13 @@ class _Mcap:
             self._w.add_message(channel, log_time=t_ns, data=raw, publish_time=t_ns,
                                 sequence=seq)
 
-    def write_many(self, batch: list) -> None:
-        """write() for each (channel, seq, t_ns, raw) of batch, in order."""
+    def write_many(self, channels: list, seq0: int, times: list, raws: list) -> None:
+        """write(channels[k], seq0 + 1 + k, times[k], raws[k]) for each k, in order."""
         if self._direct is not None:
-            self._direct.many(batch)
+            self._direct.many(channels, seq0, times, raws)
         else:
-            for b in batch:
-                self.write(*b)
+            for k in range(len(raws)):
+                self.write(channels[k], seq0 + 1 + k, times[k], raws[k])
 
     def close(self, metadata: dict) -> None:
         self._w.add_metadata('rosbag2', {'serialized_metadata': dump_yaml(metadata)})
@@ -336,9 +360,9 @@ class _Sqlite3:
     def write(self, channel, seq: int, t_ns: int, raw: bytes) -> None:
         self._w.write(channel, t_ns, raw)
 
-    def write_many(self, batch: list) -> None:
-        for b in batch:
-            self.write(*b)
+    def write_many(self, channels: list, seq0: int, times: list, raws: list) -> None:
+        for k in range(len(raws)):
+            self.write(channels[k], seq0 + 1 + k, times[k], raws[k])
 
     def close(self, metadata: dict) -> None:
         self._w.close()
@@ -452,61 +476,75 @@ class BagWriter:
         t_ns, raw = self._accept(topic, t_ns, raw)
         self._put(t_ns, self._seq, topic, raw)
 
-    def write_ordered_many(self, messages: Iterable[tuple]) -> None:
-        """write_ordered(topic, t_ns, raw) for each of messages, in order, into
-        the same file, without the per-message calls: a topic's first message
+    def write_ordered_many(self, topics: Sequence[str], times: Sequence[int],
+                           raws: Sequence[bytes]) -> None:
+        """write_ordered(topics[k], times[k], raws[k]) for each k, in order, into
+        the same file, without the per-message calls. A topic's first message
         (its channel) and the messages of a topic whose QoS the graph has not
-        yet given (asked again every QOS_ASK_EVERY) take write_ordered's path,
-        the others are checked and counted here and written in batches
-        (_Mcap.write_many). The fast mode writes its
-        whole bag with one call. BagError as write_ordered, for the first
-        message out of order (the ones before it are written)."""
+        given yet (asked again every QOS_ASK_EVERY) take write_ordered's path;
+        the runs of messages between them are checked, counted and written at
+        once (_Mcap.write_many). The fast mode writes its whole bag with one
+        call. BagError as write_ordered for the first message out of order
+        (the ones before it are written)."""
+        n = len(topics)
+        if len(times) != n or len(raws) != n:
+            raise ValueError(f'{n} topics, {len(times)} times and {len(raws)} messages')
         if self._pending:
             self._flush(None)
-        topics, written, counts = self._topics, self.written, self._counts
-        batch: list = []
-        seq, last = self._seq, self._last
+        tt = np.asarray(times)
+        if tt.dtype.kind not in 'iu':            # write_ordered takes int(t_ns)
+            tt = np.array([int(t) for t in times], dtype=np.int64)
+        times = tt.tolist()
+        # The first message out of order, if any: everything before it is written.
+        bad = None
+        if n and self._last is not None and times[0] < self._last:
+            bad = 0
+        elif n > 1:
+            neg = np.flatnonzero(np.diff(tt) < 0)
+            bad = int(neg[0]) + 1 if len(neg) else None
+        end = n if bad is None else bad
+        names = list(dict.fromkeys(topics))
+        k = 0
+        while k < end:
+            waiting = [t for t in names if not self._ready(t)]
+            nxt = end
+            for t in waiting:                     # the next message that needs write_ordered
+                try:
+                    nxt = min(nxt, topics.index(t, k, nxt))
+                except ValueError:
+                    pass
+            self._write_run(topics, times, raws, k, nxt)
+            if nxt < end:
+                self.write_ordered(topics[nxt], times[nxt], raws[nxt])
+            k = nxt + 1
+        if bad is not None:
+            self.write_ordered(topics[bad], times[bad], raws[bad])    # raises, saying why
 
-        def write_batch() -> None:
-            nonlocal batch
-            if not batch:
-                return
-            self._store.write_many(batch)
-            if self._start is None:
-                self._start = batch[0][2]
-            self._seq, self._last = seq, last
-            self._end = last
-            self._newest = last if self._newest is None else max(self._newest, last)
-            batch = []
-        ready: dict = {}          # topic -> (channel, trim, type): nothing left to open or ask
+    def _ready(self, topic: str) -> bool:
+        """Nothing left to do for the topic's next message but to write it."""
+        t = self._topics[topic]
+        return t.channel is not None and t.trim is not None and (bool(t.qos) or
+                                                                 t.asked >= QOS_ASKS)
 
-        def readiness(topic: str):
-            t = topics[topic]
-            if t.channel is None or t.trim is None or (not t.qos and t.asked < QOS_ASKS):
-                return None
-            r = ready[topic] = (t.channel, t.trim, t.typename)
-            return r
-        try:
-            for topic, t_ns, raw in messages:
-                r = ready.get(topic) or readiness(topic)
-                if r is None:                        # its channel to open, or its QoS to ask
-                    write_batch()                    # what came before, then this one alone
-                    self.write_ordered(topic, t_ns, raw)
-                    seq, last = self._seq, self._last
-                    continue
-                t_ns = int(t_ns)
-                if last is not None and t_ns < last:
-                    raise BagError(f'{topic}: log time {t_ns} ns before {last} ns '
-                                   '(write_ordered takes non-decreasing log times; use write)')
-                if r[1]:
-                    raw = bytes(raw[:cdr_length(r[2], raw)])
-                seq += 1
-                written[topic] += 1
-                counts[topic] += 1
-                batch.append((r[0], seq, t_ns, raw))
-                last = t_ns
-        finally:
-            write_batch()
+    def _write_run(self, topics, times: list, raws, a: int, b: int) -> None:
+        """Messages a..b-1 of write_ordered_many, of ready topics, in order."""
+        if b <= a:
+            return
+        tops, raw = topics[a:b], list(raws[a:b])
+        for name, m in Counter(tops).items():
+            t = self._topics[name]
+            self.written[name] += m
+            self._counts[name] += m
+            if t.trim:                            # rclpy's padding (rare: see _accept)
+                for i in (i for i, x in enumerate(tops) if x == name):
+                    raw[i] = bytes(raw[i][:cdr_length(t.typename, raw[i])])
+        channel = {name: self._topics[name].channel for name in set(tops)}
+        self._store.write_many([channel[x] for x in tops], self._seq, times[a:b], raw)
+        self._seq += b - a
+        if self._start is None:
+            self._start = times[a]
+        self._last = self._end = times[b - 1]
+        self._newest = self._last if self._newest is None else max(self._newest, self._last)
 
     def _flush(self, until_ns: Optional[int]) -> None:
         """Write the queued messages with log time <= until_ns (all for None), in order."""

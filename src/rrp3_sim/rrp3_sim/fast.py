@@ -203,18 +203,31 @@ def _answer_messages(topic: str, got: list) -> list:
         **({'parameter_estimate': _rows([a.parameter_estimate for a in got])} if n_pe else {})})
 
 
-def _in_log_order(run: Lockstep, state_topics: list, answer_topics: list, raws: dict):
-    """(topic, log time, CDR) of every message, in the order the recorder
+def _in_log_order(run: Lockstep, state_topics: list, answer_topics: list, raws: dict) -> tuple:
+    """(topics, log times, CDR) of every message, in the order the recorder
     writes a lockstep run: step by step, the states' topics, then the answer's."""
-    states = [(t, raws[t]) for t in state_topics]
-    answers = [(t, raws[t]) for t in answer_topics]
-    for s, a in zip(run.states, run.answers):
-        t_ns = s.sec * 1_000_000_000 + s.nanosec
-        for t, r in states:
-            yield t, t_ns, next(r)
+    stamps = [s.sec * 1_000_000_000 + s.nanosec for s in run.states]
+    if all(a is not None for a in run.answers):         # every step answered: interleave at once
+        order = state_topics + answer_topics
+        k = len(order)
+        topics, times, data = order * len(stamps), [None] * (k * len(stamps)), [None] * (k * len(stamps))
+        for i, t in enumerate(order):
+            times[i::k] = stamps
+            data[i::k] = raws[t]
+        return topics, times, data
+    topics, times, data = [], [], []
+    it = {t: iter(raws[t]) for t in answer_topics}
+    for j, (t_ns, a) in enumerate(zip(stamps, run.answers)):
+        for t in state_topics:
+            topics.append(t)
+            times.append(t_ns)
+            data.append(raws[t][j])
         if a is not None:
-            for t, r in answers:
-                yield t, t_ns, next(r)
+            for t in answer_topics:
+                topics.append(t)
+                times.append(t_ns)
+                data.append(next(it[t]))
+    return topics, times, data
 
 
 def record_bag(path: Path, run: Lockstep, topics, recorder: Optional[dict] = None) -> dict:
@@ -226,7 +239,7 @@ def record_bag(path: Path, run: Lockstep, topics, recorder: Optional[dict] = Non
     rec = build({**load_parameter_defaults('rrp3_sim', 'recorder.yaml'), **(recorder or {}),
                  'bag': str(path), 'topics': list(topics)})
     order = rec['topics']                    # the recorder's topics, in its order
-    raws = {t: iter(_encoded(run, t)) for t in order}
+    raws = {t: _encoded(run, t) for t in order}
     state_topics = [t for t in order if t not in ANSWER_TOPICS]
     answer_topics = [t for t in order if t in ANSWER_TOPICS]
     qos = [discovered_qos()]
@@ -236,7 +249,7 @@ def record_bag(path: Path, run: Lockstep, topics, recorder: Optional[dict] = Non
         for t in order:
             bag.add_topic(t, SUITE_TOPICS[t])
         # Log times never decrease: no reorder queue, the whole bag in one call.
-        bag.write_ordered_many(_in_log_order(run, state_topics, answer_topics, raws))
+        bag.write_ordered_many(*_in_log_order(run, state_topics, answer_topics, raws))
     finally:
         bag.close()
     return dict(bag.written)

@@ -279,7 +279,9 @@ def test_write_ordered_many_writes_the_file_write_ordered_writes(tmp_path, stora
                         else 'std_msgs/msg/Float64MultiArray')
         w.write_ordered('/a', 10**9, msgs[1][2])
         if many:
-            w.write_ordered_many(iter(msgs))
+            topics, times, raws = map(list, zip(*msgs))
+            w.write_ordered_many(topics[:5], times[:5], raws[:5])     # two calls, one run of each
+            w.write_ordered_many(topics[5:], times[5:], raws[5:])
         else:
             for m in msgs:
                 w.write_ordered(*m)
@@ -296,9 +298,13 @@ def test_write_ordered_many_writes_the_file_write_ordered_writes(tmp_path, stora
         assert len(summary.chunk_indexes) > 1
     w = BagWriter(tmp_path / 'late' / 'bag', storage)
     w.add_topic('/a', 'std_msgs/msg/Float64MultiArray')
-    with pytest.raises(BagError, match='non-decreasing'):
-        w.write_ordered_many([('/a', 10, msgs[1][2]), ('/a', 11, msgs[1][2]),
-                              ('/a', 9, msgs[1][2])])
+    raw = msgs[1][2]
+    with pytest.raises(BagError, match='log time 9 ns before 11 ns'):
+        w.write_ordered_many(['/a'] * 3, [10, 11, 9], [raw] * 3)
+    with pytest.raises(BagError, match='log time 10 ns before 11 ns'):
+        w.write_ordered_many(['/a'] * 2, [10, 12], [raw] * 2)       # before the last written
+    with pytest.raises(ValueError, match='2 topics, 1 times'):
+        w.write_ordered_many(['/a'] * 2, [12], [raw] * 2)
     w.close()
     assert w.written['/a'] == 2 and read_bag(tmp_path / 'late' / 'bag').count('/a') == 2
 

@@ -185,3 +185,29 @@ def test_cli_fast(tmp_path):
     r = subprocess.run([executable('experiment'), str(bad.path), '--fast', '--out',
                         str(tmp_path / 'bad')], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "record: ['/rosout'] are not topics of the suite" in r.stderr
+
+
+def test_messages_are_in_the_recorders_order_with_and_without_unanswered_steps(tmp_path):
+    """fast._in_log_order (what record_bag writes): step by step, the state's
+    topics, then, for an answered step, the answer's; the interleaving at once
+    (every step answered) and step by step (some not) give that order."""
+    sc = _scenario(tmp_path, '09_force_inner_position_pi', duration=0.05)
+    run = fast.simulate(sc)
+    st, at = ['/joint_states', '/ft_sensor/wrench', '/clock'], list(fast.ANSWER_TOPICS)
+
+    def expected(r, raws):
+        out, k = [], 0
+        for s, a in zip(r.states, r.answers):
+            t = s.sec * 1_000_000_000 + s.nanosec
+            out += [(name, t, raws[name][r.states.index(s)]) for name in st]
+            if a is not None:
+                out += [(name, t, raws[name][k]) for name in at]
+                k += 1
+        return out
+    for drop in ((), (0, 7, 8, len(run.states) - 1)):
+        answers = [None if i in drop else a for i, a in enumerate(run.answers)]
+        r = run._replace(answers=answers)
+        raws = {t: fast._encoded(r, t) for t in st + at}
+        got = list(zip(*fast._in_log_order(r, st, at, raws)))
+        assert got == expected(r, raws)
+        assert len(got) == len(run.states) * 5 - 2 * len(drop)
