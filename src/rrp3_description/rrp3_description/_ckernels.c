@@ -5,6 +5,7 @@
 #include <math.h>
 
 static double sign(double x) { return (double)((x > 0.0) - (x < 0.0)); }
+static double relu(double x) { return x > 0.0 ? x : 0.0; }
 
 static int read_group(PyObject *arg, double *out, Py_ssize_t n, const char *name)
 {
@@ -1747,6 +1748,482 @@ static PyObject *k_regressor(PyObject *self, PyObject *const *args, Py_ssize_t n
     return tuple_of(out, 90);
 }
 
+static PyObject *k_rk4_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 4) { PyErr_SetString(PyExc_TypeError, "rk4_step() takes 4 arguments"); return NULL; }
+    double q[3];
+    if (read_group(args[0], q, 3, "q") < 0) return NULL;
+    const double q0 = q[0];
+    const double q1 = q[1];
+    const double q2 = q[2];
+    double qd[3];
+    if (read_group(args[1], qd, 3, "qd") < 0) return NULL;
+    const double qd0 = qd[0];
+    const double qd1 = qd[1];
+    const double qd2 = qd[2];
+    double tau[3];
+    if (read_group(args[2], tau, 3, "tau") < 0) return NULL;
+    const double tau0 = tau[0];
+    const double tau1 = tau[1];
+    const double tau2 = tau[2];
+    double h[1];
+    if (read_group(args[3], h, 1, "h") < 0) return NULL;
+    const double h0 = h[0];
+    const double t0 = h0 * 0.5;
+    const double t1 = q1 + 0.3;
+    const double t2 = qd0 * (qd0 * t1);
+    const double t3 = qd0 * (qd0 * 0.4) - qd0 * (qd1 * 2.0);
+    const double t4 = qd0 * qd2;
+    const double cos_q2 = cos(q2);
+    const double sin_q2 = sin(q2);
+    const double t7 = qd0 * cos_q2;
+    const double t8 = qd0 * sin_q2;
+    const double t9 = t4 * sin_q2;
+    const double t10 = qd2 * 0.24;
+    const double t11 = t7 * 0.24;
+    const double t12 = qd2 * 0.12;
+    const double t13 = t7 * 0.12;
+    const double t14 = cos_q2 * 9.81 + t2 * sin_q2 + t8 * t11 - t8 * t13;
+    const double t15 = t3 + t9 * 0.24 + t8 * t10 - t9 * 0.12 - t8 * t12;
+    const double t16 = t8 * 0.0004;
+    const double t17 = t7 * 0.0864;
+    const double t18 = qd2 * 0.0864;
+    const double t19 = sin_q2 * (t14 * 2.0) - cos_q2 * ((t7 * t13 - (t2 * cos_q2 - sin_q2 * 9.81 + t7 * t11 + qd2 * t10) + qd2 * t12) * 2.0) + (t2 - qd0 * (qd0 * 0.15)) * 2.0;
+    const double t20 = 0.15 - t1;
+    const double t21 = t19 * 0.2;
+    const double t22 = cos_q2 * 0.12 - (t1 + cos_q2 * 0.24);
+    const double t23 = sin_q2 * 0.096;
+    const double t24 = sin_q2 * (sin_q2 * 0.8) + cos_q2 * (cos_q2 * 0.8) + 0.8;
+    const double t25 = cos_q2 * (cos_q2 * 0.0864 - t22 * 0.24) + sin_q2 * (sin_q2 * 0.0004) + t20 * (t22 * 2.0 + t20 * 2.0) - t22 * 0.3 + 0.01515 + (t24 + 0.4) * 0.2 + t24 * 0.2 + 0.24;
+    if (t25 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t26 = tau0 - (t21 + (cos_q2 * (qd2 * t16 - (t15 * 0.24 + t9 * 0.0864) - t8 * t18) + sin_q2 * (t4 * cos_q2 * 0.0004 + t7 * t18 - qd2 * t17) + (t15 * 2.0 + t3 * 2.0) * t20 - t15 * 0.3 + t21));
+    const double t27 = t24 / t25;
+    const double t28 = sin_q2 * (sin_q2 * 2.0) + cos_q2 * (cos_q2 * 2.0) + 2.0 - t24 * t27;
+    if (t28 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t29 = t23 / t25;
+    const double t30 = t23 * t27 - sin_q2 * 0.24;
+    const double t31 = t30 / t28;
+    const double t32 = 0.1152 - t23 * t29 - t30 * t31;
+    if (t32 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t33 = tau1 + t19 + t26 * t27;
+    const double t34 = (tau2 - (t14 * 0.24 + t8 * t17 - t7 * t16) - t26 * t29 - t31 * t33) / t32;
+    const double t35 = t33 / t28 - t31 * t34;
+    const double t36 = t26 / t25 + t27 * t35 - t29 * t34;
+    const double t37 = q2 + qd2 * t0;
+    const double t38 = qd0 + t0 * t36;
+    const double t39 = qd1 + t0 * t35;
+    const double t40 = qd2 + t0 * t34;
+    const double t41 = q1 + qd1 * t0 + 0.3;
+    const double t42 = t38 * (t38 * t41);
+    const double t43 = t38 * (t38 * 0.4) - t38 * (t39 * 2.0);
+    const double t44 = t38 * t40;
+    const double t45 = cos(t37);
+    const double t46 = sin(t37);
+    const double t47 = t38 * t45;
+    const double t48 = t38 * t46;
+    const double t49 = t44 * t46;
+    const double t50 = t40 * 0.24;
+    const double t51 = t47 * 0.24;
+    const double t52 = t40 * 0.12;
+    const double t53 = t47 * 0.12;
+    const double t54 = t45 * 9.81 + t42 * t46 + t48 * t51 - t48 * t53;
+    const double t55 = t43 + t49 * 0.24 + t48 * t50 - t49 * 0.12 - t48 * t52;
+    const double t56 = t48 * 0.0004;
+    const double t57 = t47 * 0.0864;
+    const double t58 = t40 * 0.0864;
+    const double t59 = t46 * (t54 * 2.0) - t45 * ((t47 * t53 - (t42 * t45 - t46 * 9.81 + t47 * t51 + t40 * t50) + t40 * t52) * 2.0) + (t42 - t38 * (t38 * 0.15)) * 2.0;
+    const double t60 = 0.15 - t41;
+    const double t61 = t59 * 0.2;
+    const double t62 = t45 * 0.12 - (t41 + t45 * 0.24);
+    const double t63 = t46 * 0.096;
+    const double t64 = t46 * (t46 * 0.8) + t45 * (t45 * 0.8) + 0.8;
+    const double t65 = t45 * (t45 * 0.0864 - t62 * 0.24) + t46 * (t46 * 0.0004) + t60 * (t62 * 2.0 + t60 * 2.0) - t62 * 0.3 + 0.01515 + (t64 + 0.4) * 0.2 + t64 * 0.2 + 0.24;
+    if (t65 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t66 = tau0 - (t61 + (t45 * (t40 * t56 - (t55 * 0.24 + t49 * 0.0864) - t48 * t58) + t46 * (t44 * t45 * 0.0004 + t47 * t58 - t40 * t57) + (t55 * 2.0 + t43 * 2.0) * t60 - t55 * 0.3 + t61));
+    const double t67 = t64 / t65;
+    const double t68 = t46 * (t46 * 2.0) + t45 * (t45 * 2.0) + 2.0 - t64 * t67;
+    if (t68 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t69 = t63 / t65;
+    const double t70 = t63 * t67 - t46 * 0.24;
+    const double t71 = t70 / t68;
+    const double t72 = 0.1152 - t63 * t69 - t70 * t71;
+    if (t72 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t73 = tau1 + t59 + t66 * t67;
+    const double t74 = (tau2 - (t54 * 0.24 + t48 * t57 - t47 * t56) - t66 * t69 - t71 * t73) / t72;
+    const double t75 = t73 / t68 - t71 * t74;
+    const double t76 = t66 / t65 + t67 * t75 - t69 * t74;
+    const double t77 = q2 + t0 * t40;
+    const double t78 = qd0 + t0 * t76;
+    const double t79 = qd1 + t0 * t75;
+    const double t80 = qd2 + t0 * t74;
+    const double t81 = q1 + t0 * t39 + 0.3;
+    const double t82 = t78 * (t78 * t81);
+    const double t83 = t78 * (t78 * 0.4) - t78 * (t79 * 2.0);
+    const double t84 = t78 * t80;
+    const double t85 = cos(t77);
+    const double t86 = sin(t77);
+    const double t87 = t78 * t85;
+    const double t88 = t78 * t86;
+    const double t89 = t84 * t86;
+    const double t90 = t80 * 0.24;
+    const double t91 = t87 * 0.24;
+    const double t92 = t80 * 0.12;
+    const double t93 = t87 * 0.12;
+    const double t94 = t85 * 9.81 + t82 * t86 + t88 * t91 - t88 * t93;
+    const double t95 = t83 + t89 * 0.24 + t88 * t90 - t89 * 0.12 - t88 * t92;
+    const double t96 = t88 * 0.0004;
+    const double t97 = t87 * 0.0864;
+    const double t98 = t80 * 0.0864;
+    const double t99 = t86 * (t94 * 2.0) - t85 * ((t87 * t93 - (t82 * t85 - t86 * 9.81 + t87 * t91 + t80 * t90) + t80 * t92) * 2.0) + (t82 - t78 * (t78 * 0.15)) * 2.0;
+    const double t100 = 0.15 - t81;
+    const double t101 = t99 * 0.2;
+    const double t102 = t85 * 0.12 - (t81 + t85 * 0.24);
+    const double t103 = t86 * 0.096;
+    const double t104 = t86 * (t86 * 0.8) + t85 * (t85 * 0.8) + 0.8;
+    const double t105 = t85 * (t85 * 0.0864 - t102 * 0.24) + t86 * (t86 * 0.0004) + t100 * (t102 * 2.0 + t100 * 2.0) - t102 * 0.3 + 0.01515 + (t104 + 0.4) * 0.2 + t104 * 0.2 + 0.24;
+    if (t105 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t106 = tau0 - (t101 + (t85 * (t80 * t96 - (t95 * 0.24 + t89 * 0.0864) - t88 * t98) + t86 * (t84 * t85 * 0.0004 + t87 * t98 - t80 * t97) + (t95 * 2.0 + t83 * 2.0) * t100 - t95 * 0.3 + t101));
+    const double t107 = t104 / t105;
+    const double t108 = t86 * (t86 * 2.0) + t85 * (t85 * 2.0) + 2.0 - t104 * t107;
+    if (t108 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t109 = t103 / t105;
+    const double t110 = t103 * t107 - t86 * 0.24;
+    const double t111 = t110 / t108;
+    const double t112 = 0.1152 - t103 * t109 - t110 * t111;
+    if (t112 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t113 = tau1 + t99 + t106 * t107;
+    const double t114 = (tau2 - (t94 * 0.24 + t88 * t97 - t87 * t96) - t106 * t109 - t111 * t113) / t112;
+    const double t115 = t113 / t108 - t111 * t114;
+    const double t116 = t106 / t105 + t107 * t115 - t109 * t114;
+    const double t117 = q2 + h0 * t80;
+    const double t118 = qd0 + h0 * t116;
+    const double t119 = qd1 + h0 * t115;
+    const double t120 = qd2 + h0 * t114;
+    const double t121 = q1 + h0 * t79 + 0.3;
+    const double t122 = t118 * (t118 * t121);
+    const double t123 = t118 * (t118 * 0.4) - t118 * (t119 * 2.0);
+    const double t124 = t118 * t120;
+    const double t125 = cos(t117);
+    const double t126 = sin(t117);
+    const double t127 = t118 * t125;
+    const double t128 = t118 * t126;
+    const double t129 = t124 * t126;
+    const double t130 = t120 * 0.24;
+    const double t131 = t127 * 0.24;
+    const double t132 = t120 * 0.12;
+    const double t133 = t127 * 0.12;
+    const double t134 = t125 * 9.81 + t122 * t126 + t128 * t131 - t128 * t133;
+    const double t135 = t123 + t129 * 0.24 + t128 * t130 - t129 * 0.12 - t128 * t132;
+    const double t136 = t128 * 0.0004;
+    const double t137 = t127 * 0.0864;
+    const double t138 = t120 * 0.0864;
+    const double t139 = t126 * (t134 * 2.0) - t125 * ((t127 * t133 - (t122 * t125 - t126 * 9.81 + t127 * t131 + t120 * t130) + t120 * t132) * 2.0) + (t122 - t118 * (t118 * 0.15)) * 2.0;
+    const double t140 = 0.15 - t121;
+    const double t141 = t139 * 0.2;
+    const double t142 = t125 * 0.12 - (t121 + t125 * 0.24);
+    const double t143 = t126 * 0.096;
+    const double t144 = t126 * (t126 * 0.8) + t125 * (t125 * 0.8) + 0.8;
+    const double t145 = t125 * (t125 * 0.0864 - t142 * 0.24) + t126 * (t126 * 0.0004) + t140 * (t142 * 2.0 + t140 * 2.0) - t142 * 0.3 + 0.01515 + (t144 + 0.4) * 0.2 + t144 * 0.2 + 0.24;
+    if (t145 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t146 = tau0 - (t141 + (t125 * (t120 * t136 - (t135 * 0.24 + t129 * 0.0864) - t128 * t138) + t126 * (t124 * t125 * 0.0004 + t127 * t138 - t120 * t137) + (t135 * 2.0 + t123 * 2.0) * t140 - t135 * 0.3 + t141));
+    const double t147 = t144 / t145;
+    const double t148 = t126 * (t126 * 2.0) + t125 * (t125 * 2.0) + 2.0 - t144 * t147;
+    if (t148 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t149 = t143 / t145;
+    const double t150 = t143 * t147 - t126 * 0.24;
+    const double t151 = t150 / t148;
+    const double t152 = 0.1152 - t143 * t149 - t150 * t151;
+    if (t152 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t153 = tau1 + t139 + t146 * t147;
+    const double t154 = (tau2 - (t134 * 0.24 + t128 * t137 - t127 * t136) - t146 * t149 - t151 * t153) / t152;
+    const double t155 = t153 / t148 - t151 * t154;
+    const double t156 = h0 / 6.0;
+    const double out[6] = {q0 + t156 * (t118 + (qd0 + (t38 + t78) * 2.0)), q1 + t156 * (t119 + (qd1 + (t39 + t79) * 2.0)), q2 + t156 * (t120 + (qd2 + (t40 + t80) * 2.0)), qd0 + t156 * (t146 / t145 + t147 * t155 - t149 * t154 + (t36 + (t76 + t116) * 2.0)), qd1 + t156 * (t155 + (t35 + (t75 + t115) * 2.0)), qd2 + t156 * (t154 + (t34 + (t74 + t114) * 2.0))};
+    return tuple_of(out, 6);
+}
+
+static PyObject *k_rk4_step_wall(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 5) { PyErr_SetString(PyExc_TypeError, "rk4_step_wall() takes 5 arguments"); return NULL; }
+    double q[3];
+    if (read_group(args[0], q, 3, "q") < 0) return NULL;
+    const double q0 = q[0];
+    const double q1 = q[1];
+    const double q2 = q[2];
+    double qd[3];
+    if (read_group(args[1], qd, 3, "qd") < 0) return NULL;
+    const double qd0 = qd[0];
+    const double qd1 = qd[1];
+    const double qd2 = qd[2];
+    double tau[3];
+    if (read_group(args[2], tau, 3, "tau") < 0) return NULL;
+    const double tau0 = tau[0];
+    const double tau1 = tau[1];
+    const double tau2 = tau[2];
+    double h[1];
+    if (read_group(args[3], h, 1, "h") < 0) return NULL;
+    const double h0 = h[0];
+    double wall[8];
+    if (read_group(args[4], wall, 8, "wall") < 0) return NULL;
+    const double wall0 = wall[0];
+    const double wall1 = wall[1];
+    const double wall2 = wall[2];
+    const double wall3 = wall[3];
+    const double wall4 = wall[4];
+    const double wall5 = wall[5];
+    const double wall6 = wall[6];
+    const double wall7 = wall[7];
+    const double t0 = h0 * 0.5;
+    const double cos_q0 = cos(q0);
+    const double sin_q0 = sin(q0);
+    const double t3 = cos_q0 * 0.4 + q1 * sin_q0 + sin_q0 * 0.3;
+    const double t4 = sin_q0 * 0.4 - q1 * cos_q0 - cos_q0 * 0.3;
+    const double cos_q2 = cos(q2);
+    const double sin_q2 = sin(q2);
+    const double t7 = sin_q0 * cos_q2;
+    const double t8 = cos_q0 * cos_q2;
+    const double t9 = t3 + t7 * 0.24;
+    const double t10 = t4 - t8 * 0.24;
+    const double t11 = sin_q2 * 0.24;
+    const double t12 = t11 + 0.15;
+    const double t13 = t12 - 0.15;
+    const double t14 = wall3 * (wall0 - t9) + wall4 * (wall1 - t10) + wall5 * (wall2 - t12);
+    const double t15 = relu(wall6 * t14 - wall7 * (wall3 * (qd1 * sin_q0 - qd0 * t10 - qd2 * (sin_q0 * t13)) + wall4 * (qd0 * t9 - qd1 * cos_q0 + qd2 * (cos_q0 * t13)) + wall5 * (qd2 * (sin_q0 * (t9 - t3) - cos_q0 * (t10 - t4))))) * relu(sign(t14));
+    const double t16 = wall3 * t15;
+    const double t17 = wall4 * t15;
+    const double t18 = wall5 * t15;
+    const double t19 = cos_q0 * sin_q2 * t17 - sin_q0 * sin_q2 * t16 + cos_q2 * t18;
+    const double t20 = cos_q0 * t16 + sin_q0 * t17;
+    const double t21 = q1 + 0.3;
+    const double t22 = qd0 * (qd0 * t21);
+    const double t23 = qd0 * (qd0 * 0.4) - qd0 * (qd1 * 2.0);
+    const double t24 = qd0 * qd2;
+    const double t25 = qd0 * cos_q2;
+    const double t26 = qd0 * sin_q2;
+    const double t27 = sin_q2 * t24;
+    const double t28 = qd2 * 0.24;
+    const double t29 = t25 * 0.24;
+    const double t30 = qd2 * 0.12;
+    const double t31 = t25 * 0.12;
+    const double t32 = (cos_q2 * 9.81 + sin_q2 * t22 + t26 * t29 - t26 * t31) * 2.0 - t19;
+    const double t33 = t20 + (t23 + t27 * 0.24 + t26 * t28 - t27 * 0.12 - t26 * t30) * 2.0;
+    const double t34 = t26 * 0.0004;
+    const double t35 = t25 * 0.0864;
+    const double t36 = qd2 * 0.0864;
+    const double t37 = sin_q2 * t32 - cos_q2 * ((t25 * t31 - (cos_q2 * t22 - sin_q2 * 9.81 + t25 * t29 + qd2 * t28) + qd2 * t30) * 2.0 - (t7 * t16 - t8 * t17 + sin_q2 * t18)) + (t22 - qd0 * (qd0 * 0.15)) * 2.0;
+    const double t38 = 0.15 - t21;
+    const double t39 = t37 * 0.2;
+    const double t40 = cos_q2 * 0.12 - (t21 + cos_q2 * 0.24);
+    const double t41 = sin_q2 * 0.096;
+    const double t42 = sin_q2 * (sin_q2 * 0.8) + cos_q2 * (cos_q2 * 0.8) + 0.8;
+    const double t43 = cos_q2 * (cos_q2 * 0.0864 - t40 * 0.24) + sin_q2 * (sin_q2 * 0.0004) + t38 * (t40 * 2.0 + t38 * 2.0) - t40 * 0.3 + 0.01515 + (t42 + 0.4) * 0.2 + t42 * 0.2 + 0.24;
+    if (t43 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t44 = tau0 - (t39 + (cos_q2 * (qd2 * t34 - (t33 * 0.12 + t20 * 0.12 + t27 * 0.0864) - t26 * t36) + sin_q2 * (cos_q2 * t24 * 0.0004 + t25 * t36 - qd2 * t35) + (t33 + t23 * 2.0) * t38 - t33 * 0.15 + t39));
+    const double t45 = t42 / t43;
+    const double t46 = sin_q2 * (sin_q2 * 2.0) + cos_q2 * (cos_q2 * 2.0) + 2.0 - t42 * t45;
+    if (t46 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t47 = t41 / t43;
+    const double t48 = t41 * t45 - t11;
+    const double t49 = t48 / t46;
+    const double t50 = 0.1152 - t41 * t47 - t48 * t49;
+    if (t50 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t51 = tau1 + t37 + t44 * t45;
+    const double t52 = (tau2 - (t32 * 0.12 - t19 * 0.12 + t26 * t35 - t25 * t34) - t44 * t47 - t49 * t51) / t50;
+    const double t53 = t51 / t46 - t49 * t52;
+    const double t54 = t44 / t43 + t45 * t53 - t47 * t52;
+    const double t55 = q0 + qd0 * t0;
+    const double t56 = q1 + qd1 * t0;
+    const double t57 = q2 + qd2 * t0;
+    const double t58 = qd0 + t0 * t54;
+    const double t59 = qd1 + t0 * t53;
+    const double t60 = qd2 + t0 * t52;
+    const double t61 = cos(t55);
+    const double t62 = sin(t55);
+    const double t63 = t61 * 0.4 + t56 * t62 + t62 * 0.3;
+    const double t64 = t62 * 0.4 - t56 * t61 - t61 * 0.3;
+    const double t65 = cos(t57);
+    const double t66 = sin(t57);
+    const double t67 = t62 * t65;
+    const double t68 = t61 * t65;
+    const double t69 = t63 + t67 * 0.24;
+    const double t70 = t64 - t68 * 0.24;
+    const double t71 = t66 * 0.24;
+    const double t72 = t71 + 0.15;
+    const double t73 = t72 - 0.15;
+    const double t74 = wall3 * (wall0 - t69) + wall4 * (wall1 - t70) + wall5 * (wall2 - t72);
+    const double t75 = relu(wall6 * t74 - wall7 * (wall3 * (t59 * t62 - t58 * t70 - t60 * (t62 * t73)) + wall4 * (t58 * t69 - t59 * t61 + t60 * (t61 * t73)) + wall5 * (t60 * (t62 * (t69 - t63) - t61 * (t70 - t64))))) * relu(sign(t74));
+    const double t76 = wall3 * t75;
+    const double t77 = wall4 * t75;
+    const double t78 = wall5 * t75;
+    const double t79 = t61 * t66 * t77 - t62 * t66 * t76 + t65 * t78;
+    const double t80 = t61 * t76 + t62 * t77;
+    const double t81 = t56 + 0.3;
+    const double t82 = t58 * (t58 * t81);
+    const double t83 = t58 * (t58 * 0.4) - t58 * (t59 * 2.0);
+    const double t84 = t58 * t60;
+    const double t85 = t58 * t65;
+    const double t86 = t58 * t66;
+    const double t87 = t66 * t84;
+    const double t88 = t60 * 0.24;
+    const double t89 = t85 * 0.24;
+    const double t90 = t60 * 0.12;
+    const double t91 = t85 * 0.12;
+    const double t92 = (t65 * 9.81 + t66 * t82 + t86 * t89 - t86 * t91) * 2.0 - t79;
+    const double t93 = t80 + (t83 + t87 * 0.24 + t86 * t88 - t87 * 0.12 - t86 * t90) * 2.0;
+    const double t94 = t86 * 0.0004;
+    const double t95 = t85 * 0.0864;
+    const double t96 = t60 * 0.0864;
+    const double t97 = t66 * t92 - t65 * ((t85 * t91 - (t65 * t82 - t66 * 9.81 + t85 * t89 + t60 * t88) + t60 * t90) * 2.0 - (t67 * t76 - t68 * t77 + t66 * t78)) + (t82 - t58 * (t58 * 0.15)) * 2.0;
+    const double t98 = 0.15 - t81;
+    const double t99 = t97 * 0.2;
+    const double t100 = t65 * 0.12 - (t81 + t65 * 0.24);
+    const double t101 = t66 * 0.096;
+    const double t102 = t66 * (t66 * 0.8) + t65 * (t65 * 0.8) + 0.8;
+    const double t103 = t65 * (t65 * 0.0864 - t100 * 0.24) + t66 * (t66 * 0.0004) + t98 * (t100 * 2.0 + t98 * 2.0) - t100 * 0.3 + 0.01515 + (t102 + 0.4) * 0.2 + t102 * 0.2 + 0.24;
+    if (t103 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t104 = tau0 - (t99 + (t65 * (t60 * t94 - (t93 * 0.12 + t80 * 0.12 + t87 * 0.0864) - t86 * t96) + t66 * (t65 * t84 * 0.0004 + t85 * t96 - t60 * t95) + (t93 + t83 * 2.0) * t98 - t93 * 0.15 + t99));
+    const double t105 = t102 / t103;
+    const double t106 = t66 * (t66 * 2.0) + t65 * (t65 * 2.0) + 2.0 - t102 * t105;
+    if (t106 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t107 = t101 / t103;
+    const double t108 = t101 * t105 - t71;
+    const double t109 = t108 / t106;
+    const double t110 = 0.1152 - t101 * t107 - t108 * t109;
+    if (t110 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t111 = tau1 + t97 + t104 * t105;
+    const double t112 = (tau2 - (t92 * 0.12 - t79 * 0.12 + t86 * t95 - t85 * t94) - t104 * t107 - t109 * t111) / t110;
+    const double t113 = t111 / t106 - t109 * t112;
+    const double t114 = t104 / t103 + t105 * t113 - t107 * t112;
+    const double t115 = q0 + t0 * t58;
+    const double t116 = q1 + t0 * t59;
+    const double t117 = q2 + t0 * t60;
+    const double t118 = qd0 + t0 * t114;
+    const double t119 = qd1 + t0 * t113;
+    const double t120 = qd2 + t0 * t112;
+    const double t121 = cos(t115);
+    const double t122 = sin(t115);
+    const double t123 = t121 * 0.4 + t116 * t122 + t122 * 0.3;
+    const double t124 = t122 * 0.4 - t116 * t121 - t121 * 0.3;
+    const double t125 = cos(t117);
+    const double t126 = sin(t117);
+    const double t127 = t122 * t125;
+    const double t128 = t121 * t125;
+    const double t129 = t123 + t127 * 0.24;
+    const double t130 = t124 - t128 * 0.24;
+    const double t131 = t126 * 0.24;
+    const double t132 = t131 + 0.15;
+    const double t133 = t132 - 0.15;
+    const double t134 = wall3 * (wall0 - t129) + wall4 * (wall1 - t130) + wall5 * (wall2 - t132);
+    const double t135 = relu(wall6 * t134 - wall7 * (wall3 * (t119 * t122 - t118 * t130 - t120 * (t122 * t133)) + wall4 * (t118 * t129 - t119 * t121 + t120 * (t121 * t133)) + wall5 * (t120 * (t122 * (t129 - t123) - t121 * (t130 - t124))))) * relu(sign(t134));
+    const double t136 = wall3 * t135;
+    const double t137 = wall4 * t135;
+    const double t138 = wall5 * t135;
+    const double t139 = t121 * t126 * t137 - t122 * t126 * t136 + t125 * t138;
+    const double t140 = t121 * t136 + t122 * t137;
+    const double t141 = t116 + 0.3;
+    const double t142 = t118 * (t118 * t141);
+    const double t143 = t118 * (t118 * 0.4) - t118 * (t119 * 2.0);
+    const double t144 = t118 * t120;
+    const double t145 = t118 * t125;
+    const double t146 = t118 * t126;
+    const double t147 = t126 * t144;
+    const double t148 = t120 * 0.24;
+    const double t149 = t145 * 0.24;
+    const double t150 = t120 * 0.12;
+    const double t151 = t145 * 0.12;
+    const double t152 = (t125 * 9.81 + t126 * t142 + t146 * t149 - t146 * t151) * 2.0 - t139;
+    const double t153 = t140 + (t143 + t147 * 0.24 + t146 * t148 - t147 * 0.12 - t146 * t150) * 2.0;
+    const double t154 = t146 * 0.0004;
+    const double t155 = t145 * 0.0864;
+    const double t156 = t120 * 0.0864;
+    const double t157 = t126 * t152 - t125 * ((t145 * t151 - (t125 * t142 - t126 * 9.81 + t145 * t149 + t120 * t148) + t120 * t150) * 2.0 - (t127 * t136 - t128 * t137 + t126 * t138)) + (t142 - t118 * (t118 * 0.15)) * 2.0;
+    const double t158 = 0.15 - t141;
+    const double t159 = t157 * 0.2;
+    const double t160 = t125 * 0.12 - (t141 + t125 * 0.24);
+    const double t161 = t126 * 0.096;
+    const double t162 = t126 * (t126 * 0.8) + t125 * (t125 * 0.8) + 0.8;
+    const double t163 = t125 * (t125 * 0.0864 - t160 * 0.24) + t126 * (t126 * 0.0004) + t158 * (t160 * 2.0 + t158 * 2.0) - t160 * 0.3 + 0.01515 + (t162 + 0.4) * 0.2 + t162 * 0.2 + 0.24;
+    if (t163 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t164 = tau0 - (t159 + (t125 * (t120 * t154 - (t153 * 0.12 + t140 * 0.12 + t147 * 0.0864) - t146 * t156) + t126 * (t125 * t144 * 0.0004 + t145 * t156 - t120 * t155) + (t153 + t143 * 2.0) * t158 - t153 * 0.15 + t159));
+    const double t165 = t162 / t163;
+    const double t166 = t126 * (t126 * 2.0) + t125 * (t125 * 2.0) + 2.0 - t162 * t165;
+    if (t166 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t167 = t161 / t163;
+    const double t168 = t161 * t165 - t131;
+    const double t169 = t168 / t166;
+    const double t170 = 0.1152 - t161 * t167 - t168 * t169;
+    if (t170 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t171 = tau1 + t157 + t164 * t165;
+    const double t172 = (tau2 - (t152 * 0.12 - t139 * 0.12 + t146 * t155 - t145 * t154) - t164 * t167 - t169 * t171) / t170;
+    const double t173 = t171 / t166 - t169 * t172;
+    const double t174 = t164 / t163 + t165 * t173 - t167 * t172;
+    const double t175 = q0 + h0 * t118;
+    const double t176 = q1 + h0 * t119;
+    const double t177 = q2 + h0 * t120;
+    const double t178 = qd0 + h0 * t174;
+    const double t179 = qd1 + h0 * t173;
+    const double t180 = qd2 + h0 * t172;
+    const double t181 = cos(t175);
+    const double t182 = sin(t175);
+    const double t183 = t181 * 0.4 + t176 * t182 + t182 * 0.3;
+    const double t184 = t182 * 0.4 - t176 * t181 - t181 * 0.3;
+    const double t185 = cos(t177);
+    const double t186 = sin(t177);
+    const double t187 = t182 * t185;
+    const double t188 = t181 * t185;
+    const double t189 = t183 + t187 * 0.24;
+    const double t190 = t184 - t188 * 0.24;
+    const double t191 = t186 * 0.24;
+    const double t192 = t191 + 0.15;
+    const double t193 = t192 - 0.15;
+    const double t194 = wall3 * (wall0 - t189) + wall4 * (wall1 - t190) + wall5 * (wall2 - t192);
+    const double t195 = relu(wall6 * t194 - wall7 * (wall3 * (t179 * t182 - t178 * t190 - t180 * (t182 * t193)) + wall4 * (t178 * t189 - t179 * t181 + t180 * (t181 * t193)) + wall5 * (t180 * (t182 * (t189 - t183) - t181 * (t190 - t184))))) * relu(sign(t194));
+    const double t196 = wall3 * t195;
+    const double t197 = wall4 * t195;
+    const double t198 = wall5 * t195;
+    const double t199 = t181 * t186 * t197 - t182 * t186 * t196 + t185 * t198;
+    const double t200 = t181 * t196 + t182 * t197;
+    const double t201 = t176 + 0.3;
+    const double t202 = t178 * (t178 * t201);
+    const double t203 = t178 * (t178 * 0.4) - t178 * (t179 * 2.0);
+    const double t204 = t178 * t180;
+    const double t205 = t178 * t185;
+    const double t206 = t178 * t186;
+    const double t207 = t186 * t204;
+    const double t208 = t180 * 0.24;
+    const double t209 = t205 * 0.24;
+    const double t210 = t180 * 0.12;
+    const double t211 = t205 * 0.12;
+    const double t212 = (t185 * 9.81 + t186 * t202 + t206 * t209 - t206 * t211) * 2.0 - t199;
+    const double t213 = t200 + (t203 + t207 * 0.24 + t206 * t208 - t207 * 0.12 - t206 * t210) * 2.0;
+    const double t214 = t206 * 0.0004;
+    const double t215 = t205 * 0.0864;
+    const double t216 = t180 * 0.0864;
+    const double t217 = t186 * t212 - t185 * ((t205 * t211 - (t185 * t202 - t186 * 9.81 + t205 * t209 + t180 * t208) + t180 * t210) * 2.0 - (t187 * t196 - t188 * t197 + t186 * t198)) + (t202 - t178 * (t178 * 0.15)) * 2.0;
+    const double t218 = 0.15 - t201;
+    const double t219 = t217 * 0.2;
+    const double t220 = t185 * 0.12 - (t201 + t185 * 0.24);
+    const double t221 = t186 * 0.096;
+    const double t222 = t186 * (t186 * 0.8) + t185 * (t185 * 0.8) + 0.8;
+    const double t223 = t185 * (t185 * 0.0864 - t220 * 0.24) + t186 * (t186 * 0.0004) + t218 * (t220 * 2.0 + t218 * 2.0) - t220 * 0.3 + 0.01515 + (t222 + 0.4) * 0.2 + t222 * 0.2 + 0.24;
+    if (t223 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t224 = tau0 - (t219 + (t185 * (t180 * t214 - (t213 * 0.12 + t200 * 0.12 + t207 * 0.0864) - t206 * t216) + t186 * (t185 * t204 * 0.0004 + t205 * t216 - t180 * t215) + (t213 + t203 * 2.0) * t218 - t213 * 0.15 + t219));
+    const double t225 = t222 / t223;
+    const double t226 = t186 * (t186 * 2.0) + t185 * (t185 * 2.0) + 2.0 - t222 * t225;
+    if (t226 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t227 = t221 / t223;
+    const double t228 = t221 * t225 - t191;
+    const double t229 = t228 / t226;
+    const double t230 = 0.1152 - t221 * t227 - t228 * t229;
+    if (t230 <= 0.0) { PyErr_SetString(PyExc_ValueError, "matrix is not positive definite"); return NULL; }
+    const double t231 = tau1 + t217 + t224 * t225;
+    const double t232 = (tau2 - (t212 * 0.12 - t199 * 0.12 + t206 * t215 - t205 * t214) - t224 * t227 - t229 * t231) / t230;
+    const double t233 = t231 / t226 - t229 * t232;
+    const double t234 = h0 / 6.0;
+    const double out[6] = {q0 + t234 * (t178 + (qd0 + (t58 + t118) * 2.0)), q1 + t234 * (t179 + (qd1 + (t59 + t119) * 2.0)), q2 + t234 * (t180 + (qd2 + (t60 + t120) * 2.0)), qd0 + t234 * (t224 / t223 + t225 * t233 - t227 * t232 + (t54 + (t114 + t174) * 2.0)), qd1 + t234 * (t233 + (t53 + (t113 + t173) * 2.0)), qd2 + t234 * (t232 + (t52 + (t112 + t172) * 2.0))};
+    return tuple_of(out, 6);
+}
+
 static PyMethodDef methods[] = {
     {"fk", (PyCFunction)(void (*)(void))k_fk, METH_FASTCALL, NULL},
     {"ee_position", (PyCFunction)(void (*)(void))k_ee_position, METH_FASTCALL, NULL},
@@ -1774,6 +2251,8 @@ static PyMethodDef methods[] = {
     {"forward_dynamics_f3", (PyCFunction)(void (*)(void))k_forward_dynamics_f3, METH_FASTCALL, NULL},
     {"forward_dynamics_f6", (PyCFunction)(void (*)(void))k_forward_dynamics_f6, METH_FASTCALL, NULL},
     {"regressor", (PyCFunction)(void (*)(void))k_regressor, METH_FASTCALL, NULL},
+    {"rk4_step", (PyCFunction)(void (*)(void))k_rk4_step, METH_FASTCALL, NULL},
+    {"rk4_step_wall", (PyCFunction)(void (*)(void))k_rk4_step_wall, METH_FASTCALL, NULL},
     {NULL, NULL, 0, NULL}
 };
 
@@ -1860,6 +2339,12 @@ PyMODINIT_FUNC PyInit__ckernels(void)
     Py_DECREF(s);
     s = PyUnicode_FromString("def regressor(q, qd, qdr, qddr):\n    \"\"\"Generated by rrp3_description.codegen (one state): 798 operations.\"\"\"\n    q0, q1, q2 = q\n    qd0, qd1, qd2 = qd\n    qdr0, qdr1, qdr2 = qdr\n    qddr0, qddr1, qddr2 = qddr\n    cos_q0 = cos(q0)\n    sin_q0 = sin(q0)\n    t2 = cos_q0 * 0.4\n    t3 = sin_q0 * 0.4\n    t4 = t2 + q1 * sin_q0 + sin_q0 * 0.3\n    t5 = t3 - q1 * cos_q0 - cos_q0 * 0.3\n    cos_q2 = cos(q2)\n    sin_q2 = sin(q2)\n    t8 = sin_q0 * sin_q2\n    t9 = sin_q0 * cos_q2\n    t10 = cos_q0 * sin_q2\n    t11 = cos_q0 * cos_q2\n    t12 = t4 + t9 * 0.24\n    t13 = t5 - t11 * 0.24\n    t14 = (qd0 + qdr0) * 0.5\n    t15 = qd1 + qdr1\n    t16 = (qd2 + qdr2) * 0.5\n    t17 = (qd0 - qdr0) * 0.5\n    t18 = qd1 - qdr1\n    t19 = (qd2 - qdr2) * 0.5\n    t20 = qddr0 * t3 + t14 * (t2 * t14)\n    t21 = qddr0 * t2 - t14 * (t3 * t14)\n    t22 = sin_q0 * t21 - cos_q0 * t20\n    t23 = sin_q0 * t20 + cos_q0 * t21\n    t24 = t14 * t14\n    t25 = cos_q0 * t24 + qddr0 * sin_q0\n    t26 = sin_q0 * t24\n    t27 = qddr0 * cos_q0\n    t28 = t4 - t2\n    t29 = t5 - t3\n    t30 = cos_q0 * t14\n    t31 = sin_q0 * t14\n    t32 = qddr1 * sin_q0 - t20 + t15 * t30 - qddr0 * t29 - t14 * (t14 * t28)\n    t33 = t21 - qddr1 * cos_q0 + t15 * t31 + qddr0 * t28 - t14 * (t14 * t29)\n    t34 = cos_q0 * t33 - sin_q0 * t32\n    t35 = cos_q0 * t32 + sin_q0 * t33\n    t36 = t12 - t4\n    t37 = t13 - t5\n    t38 = sin_q2 * 0.24 + 0.15 - 0.15\n    t39 = t16 * t31 - qddr2 * cos_q0\n    t40 = qddr2 * sin_q0 + t16 * t30\n    t41 = cos_q0 * t16\n    t42 = sin_q0 * t16\n    t43 = t38 * t42 + t14 * t37\n    t44 = t14 * t36 + t38 * t41\n    t45 = t36 * t42 - t37 * t41\n    t46 = t32 - (t38 * t40 + qddr0 * t37) - (t42 * t45 + t14 * t44)\n    t47 = t33 + (qddr0 * t36 - t38 * t39) + (t41 * t45 - t14 * t43)\n    t48 = t37 * t39 + t36 * t40 + 9.81 - (t41 * t44 + t42 * t43)\n    t49 = t11 * t42 - t9 * t41 + sin_q2 * t14\n    t50 = t8 * t41 - t10 * t42 + cos_q2 * t14\n    t51 = cos_q0 * t41 + sin_q0 * t42\n    t52 = t9 * t39 + t11 * t40 + qddr0 * sin_q2\n    t53 = qddr0 * cos_q2 - (t8 * t39 + t10 * t40)\n    t54 = sin_q0 * t40 - cos_q0 * t39\n    t55 = t9 * t46 - t11 * t47 + sin_q2 * t48\n    t56 = t10 * t47 - t8 * t46 + cos_q2 * t48\n    t57 = cos_q0 * t46 + sin_q0 * t47\n    t58 = t50 * t50\n    t59 = t51 * t51\n    t60 = t58 + t59\n    t61 = t49 * t50\n    t62 = t49 * t51\n    t63 = t54 + t61\n    t64 = t62 - t53\n    t65 = t49 * t49\n    t66 = t59 + t65\n    t67 = t50 * t51\n    t68 = t61 - t54\n    t69 = t52 + t67\n    t70 = t58 + t65\n    t71 = t53 + t62\n    t72 = t67 - t52\n    t73 = t65 - t58\n    t74 = t53 - t62\n    t75 = t59 - t65\n    t76 = t52 - t67\n    t77 = t58 - t59\n    t78 = t54 - t61\n    t79 = t8 * t62\n    t80 = cos_q0 * t61\n    t81 = t10 * t62\n    t82 = sin_q0 * t61\n    t83 = cos_q2 * t62\n    t84 = t9 * t67\n    t85 = t11 * t67\n    t86 = sin_q2 * t67\n    t87 = t17 * (t2 * t17)\n    t88 = t17 * (t3 * t17)\n    t89 = cos_q0 * t87 + sin_q0 * t88\n    t90 = cos_q0 * t88 - sin_q0 * t87\n    t91 = t17 * t17\n    t92 = cos_q0 * t91\n    t93 = sin_q0 * t91\n    t94 = cos_q0 * t17\n    t95 = sin_q0 * t17\n    t96 = t18 * t94 - t87 - t17 * (t17 * t28)\n    t97 = t18 * t95 - t88 - t17 * (t17 * t29)\n    t98 = cos_q0 * t97 - sin_q0 * t96\n    t99 = cos_q0 * t96 + sin_q0 * t97\n    t100 = t19 * t95\n    t101 = t19 * t94\n    t102 = cos_q0 * t19\n    t103 = sin_q0 * t19\n    t104 = t38 * t103 + t17 * t37\n    t105 = t17 * t36 + t38 * t102\n    t106 = t36 * t103 - t37 * t102\n    t107 = t96 - t38 * t101 - (t103 * t106 + t17 * t105)\n    t108 = t97 - t38 * t100 + (t102 * t106 - t17 * t104)\n    t109 = t37 * t100 + t36 * t101 - (t102 * t105 + t103 * t104)\n    t110 = t11 * t103 - t9 * t102 + sin_q2 * t17\n    t111 = t8 * t102 - t10 * t103 + cos_q2 * t17\n    t112 = cos_q0 * t102 + sin_q0 * t103\n    t113 = t9 * t100 + t11 * t101\n    t114 = t8 * t100 + t10 * t101\n    t115 = sin_q0 * t101 - cos_q0 * t100\n    t116 = t9 * t107 - t11 * t108 + sin_q2 * t109\n    t117 = t10 * t108 - t8 * t107 + cos_q2 * t109\n    t118 = cos_q0 * t107 + sin_q0 * t108\n    t119 = t111 * t111\n    t120 = t112 * t112\n    t121 = t119 + t120\n    t122 = t110 * t111\n    t123 = t110 * t112\n    t124 = t115 + t122\n    t125 = t114 + t123\n    t126 = t110 * t110\n    t127 = t120 + t126\n    t128 = t111 * t112\n    t129 = t122 - t115\n    t130 = t113 + t128\n    t131 = t119 + t126\n    t132 = t123 - t114\n    t133 = t128 - t113\n    t134 = t126 - t119\n    t135 = t120 - t126\n    t136 = t113 - t128\n    t137 = t119 - t120\n    t138 = t115 - t122\n    t139 = t8 * t123\n    t140 = cos_q0 * t122\n    t141 = t10 * t123\n    t142 = sin_q0 * t122\n    t143 = cos_q2 * t123\n    t144 = t9 * t128\n    t145 = t11 * t128\n    t146 = sin_q2 * t128\n    t147 = t92 - t25\n    t148 = t27 - t26 + t93\n    t149 = t25 - t92\n    t150 = t26 - t27 - t93\n    t151 = cos_q0 * t35 - sin_q0 * t34 - (cos_q0 * t99 - sin_q0 * t98)\n    t152 = cos_q0 * t34 + sin_q0 * t35 - (cos_q0 * t98 + sin_q0 * t99)\n    t153 = t9 * t55 - t8 * t56 + cos_q0 * t57 - (t9 * t116 - t8 * t117 + cos_q0 * t118)\n    t154 = t10 * t56 - t11 * t55 + sin_q0 * t57 - (t10 * t117 - t11 * t116 + sin_q0 * t118)\n    t155 = sin_q2 * t55 + cos_q2 * t56 - (sin_q2 * t116 + cos_q2 * t117)\n    t156 = t9 * t121 + t8 * t124 + cos_q0 * t125 - (t9 * t60 + t8 * t63 + cos_q0 * t64)\n    t157 = t11 * t60 + t10 * t63 - sin_q0 * t64 - (t11 * t121 + t10 * t124 - sin_q0 * t125)\n    t158 = cos_q2 * t63 - sin_q2 * t60 - (cos_q2 * t124 - sin_q2 * t121)\n    t159 = t9 * t68 + t8 * t66 - cos_q0 * t69 - (t9 * t129 + t8 * t127 - cos_q0 * t130)\n    t160 = t11 * t129 + t10 * t127 + sin_q0 * t130 - (t11 * t68 + t10 * t66 + sin_q0 * t69)\n    t161 = sin_q2 * t68 - cos_q2 * t66 - (sin_q2 * t129 - cos_q2 * t127)\n    t162 = t9 * t71 - t8 * t72 + cos_q0 * t70 - (t9 * t132 - t8 * t133 + cos_q0 * t131)\n    t163 = t10 * t72 - t11 * t71 + sin_q0 * t70 - (t10 * t133 - t11 * t132 + sin_q0 * t131)\n    t164 = sin_q2 * t71 + cos_q2 * t72 - (sin_q2 * t132 + cos_q2 * t133)\n    return (t2 * (sin_q0 * t22 + cos_q0 * t23 + (sin_q0 * t89 + cos_q0 * t90)) - t3 * (cos_q0 * t22 - sin_q0 * t23 - (sin_q0 * t90 - cos_q0 * t89)), t23 + t90 + (t2 * t148 - t3 * t147), 0.0, t22 + t89 + (t2 * t149 - t3 * t148), 0.0, 0.0, 0.0, qddr0, 0.0, 0.0, t4 * t152 - t5 * t151, 0.0, t99 - t35 + (t4 * t147 - t5 * t150), t98 - t34 + (t4 * t150 - t5 * t149), qddr0, 0.0, 0.0, 0.0, 0.0, 0.0, t12 * t154 - t13 * t153, cos_q2 * t57 - cos_q2 * t118 + (t12 * t157 - t13 * t156), sin_q2 * t118 - sin_q2 * t57 + (t12 * t160 - t13 * t159), cos_q2 * t55 - sin_q2 * t56 - (cos_q2 * t116 - sin_q2 * t117) + (t12 * t163 - t13 * t162), sin_q2 * t52 + t83 - (sin_q2 * t113 + t143), sin_q2 * t74 + cos_q2 * t69 - (cos_q2 * t130 - sin_q2 * t125), sin_q2 * t63 + cos_q2 * t75 - (sin_q2 * t124 + cos_q2 * t135), cos_q2 * t53 - t86 + (t146 + cos_q2 * t114), sin_q2 * t77 + cos_q2 * t78 - (sin_q2 * t137 + cos_q2 * t138), t86 - t83 - (t146 - t143), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, sin_q0 * t151 - cos_q0 * t152, 0.0, sin_q0 * t150 - cos_q0 * t147, sin_q0 * t149 - cos_q0 * t150, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, sin_q0 * t153 - cos_q0 * t154, sin_q0 * t156 - cos_q0 * t157, sin_q0 * t159 - cos_q0 * t160, sin_q0 * t162 - cos_q0 * t163, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -(cos_q0 * (t37 * t155 - t38 * t154) + sin_q0 * (t38 * t153 - t36 * t155)), -(cos_q0 * (t8 * t118 + cos_q0 * t117 - (t8 * t57 + cos_q0 * t56) + (t37 * t158 - t38 * t157)) + sin_q0 * (t10 * t57 - sin_q0 * t56 - (t10 * t118 - sin_q0 * t117) + (t38 * t156 - t36 * t158))), -(cos_q0 * (cos_q0 * t55 - t9 * t57 - (cos_q0 * t116 - t9 * t118) + (t37 * t161 - t38 * t160)) + sin_q0 * (t11 * t57 + sin_q0 * t55 - (t11 * t118 + sin_q0 * t116) + (t38 * t159 - t36 * t161))), -(cos_q0 * (t9 * t117 + t8 * t116 - (t9 * t56 + t8 * t55) + (t37 * t164 - t38 * t163)) + sin_q0 * (t11 * t56 + t10 * t55 - (t11 * t117 + t10 * t116) + (t38 * t162 - t36 * t164))), -(cos_q0 * (t9 * t52 - t79 + t80 - (t9 * t113 - t139 + t140)) + sin_q0 * (t81 - t11 * t52 + t82 - (t141 - t11 * t113 + t142))), -(cos_q0 * (t9 * t74 - t8 * t69 - cos_q0 * t73 + (t9 * t125 + t8 * t130 + cos_q0 * t134)) + sin_q0 * (t10 * t69 - t11 * t74 - sin_q0 * t73 - (t11 * t125 + t10 * t130 - sin_q0 * t134))), -(cos_q0 * (t9 * t63 - t8 * t75 - cos_q0 * t76 - (t9 * t124 - t8 * t135 - cos_q0 * t136)) + sin_q0 * (t10 * t75 - t11 * t63 - sin_q0 * t76 - (t10 * t135 - t11 * t124 - sin_q0 * t136))), cos_q0 * (t80 + (t84 + t8 * t53) + (t8 * t114 - t144 - t140)) - sin_q0 * (t85 + t10 * t53 - t82 - (t145 - t10 * t114 - t142)), -(cos_q0 * (t9 * t77 - t8 * t78 - cos_q0 * t71 - (t9 * t137 - t8 * t138 - cos_q0 * t132)) + sin_q0 * (t10 * t78 - t11 * t77 - sin_q0 * t71 - (t10 * t138 - t11 * t137 - sin_q0 * t132))), -(cos_q0 * (t79 + t84 - cos_q0 * t54 - (t139 + t144 - cos_q0 * t115)) + sin_q0 * (t141 + t145 + sin_q0 * t115 - (t81 + t85 + sin_q0 * t54))))\n");
     if (s == NULL || PyDict_SetItemString(src, "regressor", s) < 0) return NULL;
+    Py_DECREF(s);
+    s = PyUnicode_FromString("def rk4_step(q, qd, tau, h):\n    \"\"\"Generated by rrp3_description.codegen (one state): 696 operations.\"\"\"\n    q0, q1, q2 = q\n    qd0, qd1, qd2 = qd\n    tau0, tau1, tau2 = tau\n    h0, = h\n    t0 = h0 * 0.5\n    t1 = q1 + 0.3\n    t2 = qd0 * (qd0 * t1)\n    t3 = qd0 * (qd0 * 0.4) - qd0 * (qd1 * 2.0)\n    t4 = qd0 * qd2\n    cos_q2 = cos(q2)\n    sin_q2 = sin(q2)\n    t7 = qd0 * cos_q2\n    t8 = qd0 * sin_q2\n    t9 = t4 * sin_q2\n    t10 = qd2 * 0.24\n    t11 = t7 * 0.24\n    t12 = qd2 * 0.12\n    t13 = t7 * 0.12\n    t14 = cos_q2 * 9.81 + t2 * sin_q2 + t8 * t11 - t8 * t13\n    t15 = t3 + t9 * 0.24 + t8 * t10 - t9 * 0.12 - t8 * t12\n    t16 = t8 * 0.0004\n    t17 = t7 * 0.0864\n    t18 = qd2 * 0.0864\n    t19 = sin_q2 * (t14 * 2.0) - cos_q2 * ((t7 * t13 - (t2 * cos_q2 - sin_q2 * 9.81 + t7 * t11 + qd2 * t10) + qd2 * t12) * 2.0) + (t2 - qd0 * (qd0 * 0.15)) * 2.0\n    t20 = 0.15 - t1\n    t21 = t19 * 0.2\n    t22 = cos_q2 * 0.12 - (t1 + cos_q2 * 0.24)\n    t23 = sin_q2 * 0.096\n    t24 = sin_q2 * (sin_q2 * 0.8) + cos_q2 * (cos_q2 * 0.8) + 0.8\n    t25 = cos_q2 * (cos_q2 * 0.0864 - t22 * 0.24) + sin_q2 * (sin_q2 * 0.0004) + t20 * (t22 * 2.0 + t20 * 2.0) - t22 * 0.3 + 0.01515 + (t24 + 0.4) * 0.2 + t24 * 0.2 + 0.24\n    if t25 <= 0.0: raise ValueError('matrix is not positive definite')\n    t26 = tau0 - (t21 + (cos_q2 * (qd2 * t16 - (t15 * 0.24 + t9 * 0.0864) - t8 * t18) + sin_q2 * (t4 * cos_q2 * 0.0004 + t7 * t18 - qd2 * t17) + (t15 * 2.0 + t3 * 2.0) * t20 - t15 * 0.3 + t21))\n    t27 = t24 / t25\n    t28 = sin_q2 * (sin_q2 * 2.0) + cos_q2 * (cos_q2 * 2.0) + 2.0 - t24 * t27\n    if t28 <= 0.0: raise ValueError('matrix is not positive definite')\n    t29 = t23 / t25\n    t30 = t23 * t27 - sin_q2 * 0.24\n    t31 = t30 / t28\n    t32 = 0.1152 - t23 * t29 - t30 * t31\n    if t32 <= 0.0: raise ValueError('matrix is not positive definite')\n    t33 = tau1 + t19 + t26 * t27\n    t34 = (tau2 - (t14 * 0.24 + t8 * t17 - t7 * t16) - t26 * t29 - t31 * t33) / t32\n    t35 = t33 / t28 - t31 * t34\n    t36 = t26 / t25 + t27 * t35 - t29 * t34\n    t37 = q2 + qd2 * t0\n    t38 = qd0 + t0 * t36\n    t39 = qd1 + t0 * t35\n    t40 = qd2 + t0 * t34\n    t41 = q1 + qd1 * t0 + 0.3\n    t42 = t38 * (t38 * t41)\n    t43 = t38 * (t38 * 0.4) - t38 * (t39 * 2.0)\n    t44 = t38 * t40\n    t45 = cos(t37)\n    t46 = sin(t37)\n    t47 = t38 * t45\n    t48 = t38 * t46\n    t49 = t44 * t46\n    t50 = t40 * 0.24\n    t51 = t47 * 0.24\n    t52 = t40 * 0.12\n    t53 = t47 * 0.12\n    t54 = t45 * 9.81 + t42 * t46 + t48 * t51 - t48 * t53\n    t55 = t43 + t49 * 0.24 + t48 * t50 - t49 * 0.12 - t48 * t52\n    t56 = t48 * 0.0004\n    t57 = t47 * 0.0864\n    t58 = t40 * 0.0864\n    t59 = t46 * (t54 * 2.0) - t45 * ((t47 * t53 - (t42 * t45 - t46 * 9.81 + t47 * t51 + t40 * t50) + t40 * t52) * 2.0) + (t42 - t38 * (t38 * 0.15)) * 2.0\n    t60 = 0.15 - t41\n    t61 = t59 * 0.2\n    t62 = t45 * 0.12 - (t41 + t45 * 0.24)\n    t63 = t46 * 0.096\n    t64 = t46 * (t46 * 0.8) + t45 * (t45 * 0.8) + 0.8\n    t65 = t45 * (t45 * 0.0864 - t62 * 0.24) + t46 * (t46 * 0.0004) + t60 * (t62 * 2.0 + t60 * 2.0) - t62 * 0.3 + 0.01515 + (t64 + 0.4) * 0.2 + t64 * 0.2 + 0.24\n    if t65 <= 0.0: raise ValueError('matrix is not positive definite')\n    t66 = tau0 - (t61 + (t45 * (t40 * t56 - (t55 * 0.24 + t49 * 0.0864) - t48 * t58) + t46 * (t44 * t45 * 0.0004 + t47 * t58 - t40 * t57) + (t55 * 2.0 + t43 * 2.0) * t60 - t55 * 0.3 + t61))\n    t67 = t64 / t65\n    t68 = t46 * (t46 * 2.0) + t45 * (t45 * 2.0) + 2.0 - t64 * t67\n    if t68 <= 0.0: raise ValueError('matrix is not positive definite')\n    t69 = t63 / t65\n    t70 = t63 * t67 - t46 * 0.24\n    t71 = t70 / t68\n    t72 = 0.1152 - t63 * t69 - t70 * t71\n    if t72 <= 0.0: raise ValueError('matrix is not positive definite')\n    t73 = tau1 + t59 + t66 * t67\n    t74 = (tau2 - (t54 * 0.24 + t48 * t57 - t47 * t56) - t66 * t69 - t71 * t73) / t72\n    t75 = t73 / t68 - t71 * t74\n    t76 = t66 / t65 + t67 * t75 - t69 * t74\n    t77 = q2 + t0 * t40\n    t78 = qd0 + t0 * t76\n    t79 = qd1 + t0 * t75\n    t80 = qd2 + t0 * t74\n    t81 = q1 + t0 * t39 + 0.3\n    t82 = t78 * (t78 * t81)\n    t83 = t78 * (t78 * 0.4) - t78 * (t79 * 2.0)\n    t84 = t78 * t80\n    t85 = cos(t77)\n    t86 = sin(t77)\n    t87 = t78 * t85\n    t88 = t78 * t86\n    t89 = t84 * t86\n    t90 = t80 * 0.24\n    t91 = t87 * 0.24\n    t92 = t80 * 0.12\n    t93 = t87 * 0.12\n    t94 = t85 * 9.81 + t82 * t86 + t88 * t91 - t88 * t93\n    t95 = t83 + t89 * 0.24 + t88 * t90 - t89 * 0.12 - t88 * t92\n    t96 = t88 * 0.0004\n    t97 = t87 * 0.0864\n    t98 = t80 * 0.0864\n    t99 = t86 * (t94 * 2.0) - t85 * ((t87 * t93 - (t82 * t85 - t86 * 9.81 + t87 * t91 + t80 * t90) + t80 * t92) * 2.0) + (t82 - t78 * (t78 * 0.15)) * 2.0\n    t100 = 0.15 - t81\n    t101 = t99 * 0.2\n    t102 = t85 * 0.12 - (t81 + t85 * 0.24)\n    t103 = t86 * 0.096\n    t104 = t86 * (t86 * 0.8) + t85 * (t85 * 0.8) + 0.8\n    t105 = t85 * (t85 * 0.0864 - t102 * 0.24) + t86 * (t86 * 0.0004) + t100 * (t102 * 2.0 + t100 * 2.0) - t102 * 0.3 + 0.01515 + (t104 + 0.4) * 0.2 + t104 * 0.2 + 0.24\n    if t105 <= 0.0: raise ValueError('matrix is not positive definite')\n    t106 = tau0 - (t101 + (t85 * (t80 * t96 - (t95 * 0.24 + t89 * 0.0864) - t88 * t98) + t86 * (t84 * t85 * 0.0004 + t87 * t98 - t80 * t97) + (t95 * 2.0 + t83 * 2.0) * t100 - t95 * 0.3 + t101))\n    t107 = t104 / t105\n    t108 = t86 * (t86 * 2.0) + t85 * (t85 * 2.0) + 2.0 - t104 * t107\n    if t108 <= 0.0: raise ValueError('matrix is not positive definite')\n    t109 = t103 / t105\n    t110 = t103 * t107 - t86 * 0.24\n    t111 = t110 / t108\n    t112 = 0.1152 - t103 * t109 - t110 * t111\n    if t112 <= 0.0: raise ValueError('matrix is not positive definite')\n    t113 = tau1 + t99 + t106 * t107\n    t114 = (tau2 - (t94 * 0.24 + t88 * t97 - t87 * t96) - t106 * t109 - t111 * t113) / t112\n    t115 = t113 / t108 - t111 * t114\n    t116 = t106 / t105 + t107 * t115 - t109 * t114\n    t117 = q2 + h0 * t80\n    t118 = qd0 + h0 * t116\n    t119 = qd1 + h0 * t115\n    t120 = qd2 + h0 * t114\n    t121 = q1 + h0 * t79 + 0.3\n    t122 = t118 * (t118 * t121)\n    t123 = t118 * (t118 * 0.4) - t118 * (t119 * 2.0)\n    t124 = t118 * t120\n    t125 = cos(t117)\n    t126 = sin(t117)\n    t127 = t118 * t125\n    t128 = t118 * t126\n    t129 = t124 * t126\n    t130 = t120 * 0.24\n    t131 = t127 * 0.24\n    t132 = t120 * 0.12\n    t133 = t127 * 0.12\n    t134 = t125 * 9.81 + t122 * t126 + t128 * t131 - t128 * t133\n    t135 = t123 + t129 * 0.24 + t128 * t130 - t129 * 0.12 - t128 * t132\n    t136 = t128 * 0.0004\n    t137 = t127 * 0.0864\n    t138 = t120 * 0.0864\n    t139 = t126 * (t134 * 2.0) - t125 * ((t127 * t133 - (t122 * t125 - t126 * 9.81 + t127 * t131 + t120 * t130) + t120 * t132) * 2.0) + (t122 - t118 * (t118 * 0.15)) * 2.0\n    t140 = 0.15 - t121\n    t141 = t139 * 0.2\n    t142 = t125 * 0.12 - (t121 + t125 * 0.24)\n    t143 = t126 * 0.096\n    t144 = t126 * (t126 * 0.8) + t125 * (t125 * 0.8) + 0.8\n    t145 = t125 * (t125 * 0.0864 - t142 * 0.24) + t126 * (t126 * 0.0004) + t140 * (t142 * 2.0 + t140 * 2.0) - t142 * 0.3 + 0.01515 + (t144 + 0.4) * 0.2 + t144 * 0.2 + 0.24\n    if t145 <= 0.0: raise ValueError('matrix is not positive definite')\n    t146 = tau0 - (t141 + (t125 * (t120 * t136 - (t135 * 0.24 + t129 * 0.0864) - t128 * t138) + t126 * (t124 * t125 * 0.0004 + t127 * t138 - t120 * t137) + (t135 * 2.0 + t123 * 2.0) * t140 - t135 * 0.3 + t141))\n    t147 = t144 / t145\n    t148 = t126 * (t126 * 2.0) + t125 * (t125 * 2.0) + 2.0 - t144 * t147\n    if t148 <= 0.0: raise ValueError('matrix is not positive definite')\n    t149 = t143 / t145\n    t150 = t143 * t147 - t126 * 0.24\n    t151 = t150 / t148\n    t152 = 0.1152 - t143 * t149 - t150 * t151\n    if t152 <= 0.0: raise ValueError('matrix is not positive definite')\n    t153 = tau1 + t139 + t146 * t147\n    t154 = (tau2 - (t134 * 0.24 + t128 * t137 - t127 * t136) - t146 * t149 - t151 * t153) / t152\n    t155 = t153 / t148 - t151 * t154\n    t156 = h0 / 6.0\n    return (q0 + t156 * (t118 + (qd0 + (t38 + t78) * 2.0)), q1 + t156 * (t119 + (qd1 + (t39 + t79) * 2.0)), q2 + t156 * (t120 + (qd2 + (t40 + t80) * 2.0)), qd0 + t156 * (t146 / t145 + t147 * t155 - t149 * t154 + (t36 + (t76 + t116) * 2.0)), qd1 + t156 * (t155 + (t35 + (t75 + t115) * 2.0)), qd2 + t156 * (t154 + (t34 + (t74 + t114) * 2.0)))\n");
+    if (s == NULL || PyDict_SetItemString(src, "rk4_step", s) < 0) return NULL;
+    Py_DECREF(s);
+    s = PyUnicode_FromString("def rk4_step_wall(q, qd, tau, h, wall):\n    \"\"\"Generated by rrp3_description.codegen (one state): 1034 operations.\"\"\"\n    q0, q1, q2 = q\n    qd0, qd1, qd2 = qd\n    tau0, tau1, tau2 = tau\n    h0, = h\n    wall0, wall1, wall2, wall3, wall4, wall5, wall6, wall7 = wall\n    t0 = h0 * 0.5\n    cos_q0 = cos(q0)\n    sin_q0 = sin(q0)\n    t3 = cos_q0 * 0.4 + q1 * sin_q0 + sin_q0 * 0.3\n    t4 = sin_q0 * 0.4 - q1 * cos_q0 - cos_q0 * 0.3\n    cos_q2 = cos(q2)\n    sin_q2 = sin(q2)\n    t7 = sin_q0 * cos_q2\n    t8 = cos_q0 * cos_q2\n    t9 = t3 + t7 * 0.24\n    t10 = t4 - t8 * 0.24\n    t11 = sin_q2 * 0.24\n    t12 = t11 + 0.15\n    t13 = t12 - 0.15\n    t14 = wall3 * (wall0 - t9) + wall4 * (wall1 - t10) + wall5 * (wall2 - t12)\n    t15 = relu(wall6 * t14 - wall7 * (wall3 * (qd1 * sin_q0 - qd0 * t10 - qd2 * (sin_q0 * t13)) + wall4 * (qd0 * t9 - qd1 * cos_q0 + qd2 * (cos_q0 * t13)) + wall5 * (qd2 * (sin_q0 * (t9 - t3) - cos_q0 * (t10 - t4))))) * relu(sign(t14))\n    t16 = wall3 * t15\n    t17 = wall4 * t15\n    t18 = wall5 * t15\n    t19 = cos_q0 * sin_q2 * t17 - sin_q0 * sin_q2 * t16 + cos_q2 * t18\n    t20 = cos_q0 * t16 + sin_q0 * t17\n    t21 = q1 + 0.3\n    t22 = qd0 * (qd0 * t21)\n    t23 = qd0 * (qd0 * 0.4) - qd0 * (qd1 * 2.0)\n    t24 = qd0 * qd2\n    t25 = qd0 * cos_q2\n    t26 = qd0 * sin_q2\n    t27 = sin_q2 * t24\n    t28 = qd2 * 0.24\n    t29 = t25 * 0.24\n    t30 = qd2 * 0.12\n    t31 = t25 * 0.12\n    t32 = (cos_q2 * 9.81 + sin_q2 * t22 + t26 * t29 - t26 * t31) * 2.0 - t19\n    t33 = t20 + (t23 + t27 * 0.24 + t26 * t28 - t27 * 0.12 - t26 * t30) * 2.0\n    t34 = t26 * 0.0004\n    t35 = t25 * 0.0864\n    t36 = qd2 * 0.0864\n    t37 = sin_q2 * t32 - cos_q2 * ((t25 * t31 - (cos_q2 * t22 - sin_q2 * 9.81 + t25 * t29 + qd2 * t28) + qd2 * t30) * 2.0 - (t7 * t16 - t8 * t17 + sin_q2 * t18)) + (t22 - qd0 * (qd0 * 0.15)) * 2.0\n    t38 = 0.15 - t21\n    t39 = t37 * 0.2\n    t40 = cos_q2 * 0.12 - (t21 + cos_q2 * 0.24)\n    t41 = sin_q2 * 0.096\n    t42 = sin_q2 * (sin_q2 * 0.8) + cos_q2 * (cos_q2 * 0.8) + 0.8\n    t43 = cos_q2 * (cos_q2 * 0.0864 - t40 * 0.24) + sin_q2 * (sin_q2 * 0.0004) + t38 * (t40 * 2.0 + t38 * 2.0) - t40 * 0.3 + 0.01515 + (t42 + 0.4) * 0.2 + t42 * 0.2 + 0.24\n    if t43 <= 0.0: raise ValueError('matrix is not positive definite')\n    t44 = tau0 - (t39 + (cos_q2 * (qd2 * t34 - (t33 * 0.12 + t20 * 0.12 + t27 * 0.0864) - t26 * t36) + sin_q2 * (cos_q2 * t24 * 0.0004 + t25 * t36 - qd2 * t35) + (t33 + t23 * 2.0) * t38 - t33 * 0.15 + t39))\n    t45 = t42 / t43\n    t46 = sin_q2 * (sin_q2 * 2.0) + cos_q2 * (cos_q2 * 2.0) + 2.0 - t42 * t45\n    if t46 <= 0.0: raise ValueError('matrix is not positive definite')\n    t47 = t41 / t43\n    t48 = t41 * t45 - t11\n    t49 = t48 / t46\n    t50 = 0.1152 - t41 * t47 - t48 * t49\n    if t50 <= 0.0: raise ValueError('matrix is not positive definite')\n    t51 = tau1 + t37 + t44 * t45\n    t52 = (tau2 - (t32 * 0.12 - t19 * 0.12 + t26 * t35 - t25 * t34) - t44 * t47 - t49 * t51) / t50\n    t53 = t51 / t46 - t49 * t52\n    t54 = t44 / t43 + t45 * t53 - t47 * t52\n    t55 = q0 + qd0 * t0\n    t56 = q1 + qd1 * t0\n    t57 = q2 + qd2 * t0\n    t58 = qd0 + t0 * t54\n    t59 = qd1 + t0 * t53\n    t60 = qd2 + t0 * t52\n    t61 = cos(t55)\n    t62 = sin(t55)\n    t63 = t61 * 0.4 + t56 * t62 + t62 * 0.3\n    t64 = t62 * 0.4 - t56 * t61 - t61 * 0.3\n    t65 = cos(t57)\n    t66 = sin(t57)\n    t67 = t62 * t65\n    t68 = t61 * t65\n    t69 = t63 + t67 * 0.24\n    t70 = t64 - t68 * 0.24\n    t71 = t66 * 0.24\n    t72 = t71 + 0.15\n    t73 = t72 - 0.15\n    t74 = wall3 * (wall0 - t69) + wall4 * (wall1 - t70) + wall5 * (wall2 - t72)\n    t75 = relu(wall6 * t74 - wall7 * (wall3 * (t59 * t62 - t58 * t70 - t60 * (t62 * t73)) + wall4 * (t58 * t69 - t59 * t61 + t60 * (t61 * t73)) + wall5 * (t60 * (t62 * (t69 - t63) - t61 * (t70 - t64))))) * relu(sign(t74))\n    t76 = wall3 * t75\n    t77 = wall4 * t75\n    t78 = wall5 * t75\n    t79 = t61 * t66 * t77 - t62 * t66 * t76 + t65 * t78\n    t80 = t61 * t76 + t62 * t77\n    t81 = t56 + 0.3\n    t82 = t58 * (t58 * t81)\n    t83 = t58 * (t58 * 0.4) - t58 * (t59 * 2.0)\n    t84 = t58 * t60\n    t85 = t58 * t65\n    t86 = t58 * t66\n    t87 = t66 * t84\n    t88 = t60 * 0.24\n    t89 = t85 * 0.24\n    t90 = t60 * 0.12\n    t91 = t85 * 0.12\n    t92 = (t65 * 9.81 + t66 * t82 + t86 * t89 - t86 * t91) * 2.0 - t79\n    t93 = t80 + (t83 + t87 * 0.24 + t86 * t88 - t87 * 0.12 - t86 * t90) * 2.0\n    t94 = t86 * 0.0004\n    t95 = t85 * 0.0864\n    t96 = t60 * 0.0864\n    t97 = t66 * t92 - t65 * ((t85 * t91 - (t65 * t82 - t66 * 9.81 + t85 * t89 + t60 * t88) + t60 * t90) * 2.0 - (t67 * t76 - t68 * t77 + t66 * t78)) + (t82 - t58 * (t58 * 0.15)) * 2.0\n    t98 = 0.15 - t81\n    t99 = t97 * 0.2\n    t100 = t65 * 0.12 - (t81 + t65 * 0.24)\n    t101 = t66 * 0.096\n    t102 = t66 * (t66 * 0.8) + t65 * (t65 * 0.8) + 0.8\n    t103 = t65 * (t65 * 0.0864 - t100 * 0.24) + t66 * (t66 * 0.0004) + t98 * (t100 * 2.0 + t98 * 2.0) - t100 * 0.3 + 0.01515 + (t102 + 0.4) * 0.2 + t102 * 0.2 + 0.24\n    if t103 <= 0.0: raise ValueError('matrix is not positive definite')\n    t104 = tau0 - (t99 + (t65 * (t60 * t94 - (t93 * 0.12 + t80 * 0.12 + t87 * 0.0864) - t86 * t96) + t66 * (t65 * t84 * 0.0004 + t85 * t96 - t60 * t95) + (t93 + t83 * 2.0) * t98 - t93 * 0.15 + t99))\n    t105 = t102 / t103\n    t106 = t66 * (t66 * 2.0) + t65 * (t65 * 2.0) + 2.0 - t102 * t105\n    if t106 <= 0.0: raise ValueError('matrix is not positive definite')\n    t107 = t101 / t103\n    t108 = t101 * t105 - t71\n    t109 = t108 / t106\n    t110 = 0.1152 - t101 * t107 - t108 * t109\n    if t110 <= 0.0: raise ValueError('matrix is not positive definite')\n    t111 = tau1 + t97 + t104 * t105\n    t112 = (tau2 - (t92 * 0.12 - t79 * 0.12 + t86 * t95 - t85 * t94) - t104 * t107 - t109 * t111) / t110\n    t113 = t111 / t106 - t109 * t112\n    t114 = t104 / t103 + t105 * t113 - t107 * t112\n    t115 = q0 + t0 * t58\n    t116 = q1 + t0 * t59\n    t117 = q2 + t0 * t60\n    t118 = qd0 + t0 * t114\n    t119 = qd1 + t0 * t113\n    t120 = qd2 + t0 * t112\n    t121 = cos(t115)\n    t122 = sin(t115)\n    t123 = t121 * 0.4 + t116 * t122 + t122 * 0.3\n    t124 = t122 * 0.4 - t116 * t121 - t121 * 0.3\n    t125 = cos(t117)\n    t126 = sin(t117)\n    t127 = t122 * t125\n    t128 = t121 * t125\n    t129 = t123 + t127 * 0.24\n    t130 = t124 - t128 * 0.24\n    t131 = t126 * 0.24\n    t132 = t131 + 0.15\n    t133 = t132 - 0.15\n    t134 = wall3 * (wall0 - t129) + wall4 * (wall1 - t130) + wall5 * (wall2 - t132)\n    t135 = relu(wall6 * t134 - wall7 * (wall3 * (t119 * t122 - t118 * t130 - t120 * (t122 * t133)) + wall4 * (t118 * t129 - t119 * t121 + t120 * (t121 * t133)) + wall5 * (t120 * (t122 * (t129 - t123) - t121 * (t130 - t124))))) * relu(sign(t134))\n    t136 = wall3 * t135\n    t137 = wall4 * t135\n    t138 = wall5 * t135\n    t139 = t121 * t126 * t137 - t122 * t126 * t136 + t125 * t138\n    t140 = t121 * t136 + t122 * t137\n    t141 = t116 + 0.3\n    t142 = t118 * (t118 * t141)\n    t143 = t118 * (t118 * 0.4) - t118 * (t119 * 2.0)\n    t144 = t118 * t120\n    t145 = t118 * t125\n    t146 = t118 * t126\n    t147 = t126 * t144\n    t148 = t120 * 0.24\n    t149 = t145 * 0.24\n    t150 = t120 * 0.12\n    t151 = t145 * 0.12\n    t152 = (t125 * 9.81 + t126 * t142 + t146 * t149 - t146 * t151) * 2.0 - t139\n    t153 = t140 + (t143 + t147 * 0.24 + t146 * t148 - t147 * 0.12 - t146 * t150) * 2.0\n    t154 = t146 * 0.0004\n    t155 = t145 * 0.0864\n    t156 = t120 * 0.0864\n    t157 = t126 * t152 - t125 * ((t145 * t151 - (t125 * t142 - t126 * 9.81 + t145 * t149 + t120 * t148) + t120 * t150) * 2.0 - (t127 * t136 - t128 * t137 + t126 * t138)) + (t142 - t118 * (t118 * 0.15)) * 2.0\n    t158 = 0.15 - t141\n    t159 = t157 * 0.2\n    t160 = t125 * 0.12 - (t141 + t125 * 0.24)\n    t161 = t126 * 0.096\n    t162 = t126 * (t126 * 0.8) + t125 * (t125 * 0.8) + 0.8\n    t163 = t125 * (t125 * 0.0864 - t160 * 0.24) + t126 * (t126 * 0.0004) + t158 * (t160 * 2.0 + t158 * 2.0) - t160 * 0.3 + 0.01515 + (t162 + 0.4) * 0.2 + t162 * 0.2 + 0.24\n    if t163 <= 0.0: raise ValueError('matrix is not positive definite')\n    t164 = tau0 - (t159 + (t125 * (t120 * t154 - (t153 * 0.12 + t140 * 0.12 + t147 * 0.0864) - t146 * t156) + t126 * (t125 * t144 * 0.0004 + t145 * t156 - t120 * t155) + (t153 + t143 * 2.0) * t158 - t153 * 0.15 + t159))\n    t165 = t162 / t163\n    t166 = t126 * (t126 * 2.0) + t125 * (t125 * 2.0) + 2.0 - t162 * t165\n    if t166 <= 0.0: raise ValueError('matrix is not positive definite')\n    t167 = t161 / t163\n    t168 = t161 * t165 - t131\n    t169 = t168 / t166\n    t170 = 0.1152 - t161 * t167 - t168 * t169\n    if t170 <= 0.0: raise ValueError('matrix is not positive definite')\n    t171 = tau1 + t157 + t164 * t165\n    t172 = (tau2 - (t152 * 0.12 - t139 * 0.12 + t146 * t155 - t145 * t154) - t164 * t167 - t169 * t171) / t170\n    t173 = t171 / t166 - t169 * t172\n    t174 = t164 / t163 + t165 * t173 - t167 * t172\n    t175 = q0 + h0 * t118\n    t176 = q1 + h0 * t119\n    t177 = q2 + h0 * t120\n    t178 = qd0 + h0 * t174\n    t179 = qd1 + h0 * t173\n    t180 = qd2 + h0 * t172\n    t181 = cos(t175)\n    t182 = sin(t175)\n    t183 = t181 * 0.4 + t176 * t182 + t182 * 0.3\n    t184 = t182 * 0.4 - t176 * t181 - t181 * 0.3\n    t185 = cos(t177)\n    t186 = sin(t177)\n    t187 = t182 * t185\n    t188 = t181 * t185\n    t189 = t183 + t187 * 0.24\n    t190 = t184 - t188 * 0.24\n    t191 = t186 * 0.24\n    t192 = t191 + 0.15\n    t193 = t192 - 0.15\n    t194 = wall3 * (wall0 - t189) + wall4 * (wall1 - t190) + wall5 * (wall2 - t192)\n    t195 = relu(wall6 * t194 - wall7 * (wall3 * (t179 * t182 - t178 * t190 - t180 * (t182 * t193)) + wall4 * (t178 * t189 - t179 * t181 + t180 * (t181 * t193)) + wall5 * (t180 * (t182 * (t189 - t183) - t181 * (t190 - t184))))) * relu(sign(t194))\n    t196 = wall3 * t195\n    t197 = wall4 * t195\n    t198 = wall5 * t195\n    t199 = t181 * t186 * t197 - t182 * t186 * t196 + t185 * t198\n    t200 = t181 * t196 + t182 * t197\n    t201 = t176 + 0.3\n    t202 = t178 * (t178 * t201)\n    t203 = t178 * (t178 * 0.4) - t178 * (t179 * 2.0)\n    t204 = t178 * t180\n    t205 = t178 * t185\n    t206 = t178 * t186\n    t207 = t186 * t204\n    t208 = t180 * 0.24\n    t209 = t205 * 0.24\n    t210 = t180 * 0.12\n    t211 = t205 * 0.12\n    t212 = (t185 * 9.81 + t186 * t202 + t206 * t209 - t206 * t211) * 2.0 - t199\n    t213 = t200 + (t203 + t207 * 0.24 + t206 * t208 - t207 * 0.12 - t206 * t210) * 2.0\n    t214 = t206 * 0.0004\n    t215 = t205 * 0.0864\n    t216 = t180 * 0.0864\n    t217 = t186 * t212 - t185 * ((t205 * t211 - (t185 * t202 - t186 * 9.81 + t205 * t209 + t180 * t208) + t180 * t210) * 2.0 - (t187 * t196 - t188 * t197 + t186 * t198)) + (t202 - t178 * (t178 * 0.15)) * 2.0\n    t218 = 0.15 - t201\n    t219 = t217 * 0.2\n    t220 = t185 * 0.12 - (t201 + t185 * 0.24)\n    t221 = t186 * 0.096\n    t222 = t186 * (t186 * 0.8) + t185 * (t185 * 0.8) + 0.8\n    t223 = t185 * (t185 * 0.0864 - t220 * 0.24) + t186 * (t186 * 0.0004) + t218 * (t220 * 2.0 + t218 * 2.0) - t220 * 0.3 + 0.01515 + (t222 + 0.4) * 0.2 + t222 * 0.2 + 0.24\n    if t223 <= 0.0: raise ValueError('matrix is not positive definite')\n    t224 = tau0 - (t219 + (t185 * (t180 * t214 - (t213 * 0.12 + t200 * 0.12 + t207 * 0.0864) - t206 * t216) + t186 * (t185 * t204 * 0.0004 + t205 * t216 - t180 * t215) + (t213 + t203 * 2.0) * t218 - t213 * 0.15 + t219))\n    t225 = t222 / t223\n    t226 = t186 * (t186 * 2.0) + t185 * (t185 * 2.0) + 2.0 - t222 * t225\n    if t226 <= 0.0: raise ValueError('matrix is not positive definite')\n    t227 = t221 / t223\n    t228 = t221 * t225 - t191\n    t229 = t228 / t226\n    t230 = 0.1152 - t221 * t227 - t228 * t229\n    if t230 <= 0.0: raise ValueError('matrix is not positive definite')\n    t231 = tau1 + t217 + t224 * t225\n    t232 = (tau2 - (t212 * 0.12 - t199 * 0.12 + t206 * t215 - t205 * t214) - t224 * t227 - t229 * t231) / t230\n    t233 = t231 / t226 - t229 * t232\n    t234 = h0 / 6.0\n    return (q0 + t234 * (t178 + (qd0 + (t58 + t118) * 2.0)), q1 + t234 * (t179 + (qd1 + (t59 + t119) * 2.0)), q2 + t234 * (t180 + (qd2 + (t60 + t120) * 2.0)), qd0 + t234 * (t224 / t223 + t225 * t233 - t227 * t232 + (t54 + (t114 + t174) * 2.0)), qd1 + t234 * (t233 + (t53 + (t113 + t173) * 2.0)), qd2 + t234 * (t232 + (t52 + (t112 + t172) * 2.0)))\n");
+    if (s == NULL || PyDict_SetItemString(src, "rk4_step_wall", s) < 0) return NULL;
     Py_DECREF(s);
     if (PyModule_AddObject(m, "SOURCES", src) < 0) return NULL;
     return m;

@@ -19,6 +19,15 @@ def _sign(x: float) -> float:
     return (x > 0.0) - (x < 0.0)
 
 
+def _relu(x: float) -> float:
+    """x if x > 0 else 0 (NaN -> 0)."""
+    return x if x > 0.0 else 0.0
+
+
+def _relu_vector(x: Any) -> Any:
+    return np.where(x > 0.0, x, 0.0)
+
+
 def _positive(x: float, message: str) -> float:
     if x <= 0.0:
         raise ValueError(message)
@@ -34,16 +43,18 @@ class Backend(NamedTuple):
 
     ``positive(x, message)`` returns x, raising ValueError(message) first if
     x <= 0 for one state (a pivot of an SPD solve); arrays are not checked,
-    as np.linalg.solve does not check them.
+    as np.linalg.solve does not check them. ``relu(x)``: x if x > 0, else 0
+    (the elastic wall's one-sided force).
     """
     cos: Callable[[Any], Any]
     sin: Callable[[Any], Any]
     sign: Callable[[Any], Any]
     positive: Callable[[Any, str], Any] = _unchecked
+    relu: Callable[[Any], Any] = _relu
 
 
-SCALAR = Backend(math.cos, math.sin, _sign, _positive)
-VECTOR = Backend(np.cos, np.sin, np.sign, _unchecked)
+SCALAR = Backend(math.cos, math.sin, _sign, _positive, _relu)
+VECTOR = Backend(np.cos, np.sin, np.sign, _unchecked, _relu_vector)
 
 
 def backend_for(batch: int | None) -> Backend:

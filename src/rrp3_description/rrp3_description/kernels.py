@@ -226,15 +226,71 @@ def forward_dynamics(m: Model, be: Backend, q: Comps, qd: Comps, tau: Comps, f: 
     return solve_spd_ldl(B, [tau[i] - bias[i] for i in range(m.n)], be)
 
 
+# ------------------------------------------------------------ integration
+#: The elastic wall as a kernel input group: point (3, m), unit normal (3),
+#: stiffness [N/m], damping [N s/m] (rrp3_sim.wall.Wall).
+WALL_COMPONENTS = 8
+
+
+def _wall_force(m: Model, be: Backend, q: Comps, qd: Comps, wall: Comps) -> list:
+    """The elastic wall's force on the end-effector (rrp3_sim.wall.Wall.force):
+    n (K delta - D n.v) while the penetration delta and that magnitude are
+    positive, else 0; base frame, the same operations as Wall.force_components."""
+    pv = ee_velocity(m, be, q, qd)
+    p, v = pv[:3], pv[3:]
+    c, n, stiffness, damping = wall[0:3], wall[3:6], wall[6], wall[7]
+    delta = (c[0] - p[0]) * n[0] + (c[1] - p[1]) * n[1] + (c[2] - p[2]) * n[2]
+    vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2]
+    mag = be.relu(stiffness * delta - damping * vn) * be.relu(be.sign(delta))
+    return [mag * n[0], mag * n[1], mag * n[2]]
+
+
+def _rk4(m: Model, be: Backend, q: Comps, qd: Comps, tau: Comps, h: Any, wall: Comps | None) -> list:
+    """One classic RK4 step of q'' = forward_dynamics(q, q', tau [, wall force]) with
+    tau held, in the order rrp3_sim.plant.Plant writes it; q (n) then q' (n)."""
+    def acc(x: Comps, v: Comps) -> list:
+        if wall is None:
+            return forward_dynamics(m, be, x, v, tau)
+        return forward_dynamics(m, be, x, v, tau, _wall_force(m, be, x, v, wall))
+    n = m.n
+    hh = 0.5 * h
+    a1 = acc(q, qd)
+    q2 = [q[i] + hh * qd[i] for i in range(n)]
+    v2 = [qd[i] + hh * a1[i] for i in range(n)]
+    a2 = acc(q2, v2)
+    q3 = [q[i] + hh * v2[i] for i in range(n)]
+    v3 = [qd[i] + hh * a2[i] for i in range(n)]
+    a3 = acc(q3, v3)
+    q4 = [q[i] + h * v3[i] for i in range(n)]
+    v4 = [qd[i] + h * a3[i] for i in range(n)]
+    a4 = acc(q4, v4)
+    h6 = h / 6.0
+    return ([q[i] + h6 * (qd[i] + 2.0 * (v2[i] + v3[i]) + v4[i]) for i in range(n)]
+            + [qd[i] + h6 * (a1[i] + 2.0 * (a2[i] + a3[i]) + a4[i]) for i in range(n)])
+
+
+def rk4_step(m: Model, be: Backend, q: Comps, qd: Comps, tau: Comps, h: Comps) -> list:
+    """(q, q') after one RK4 step of h[0] seconds with the effort tau held, no contact."""
+    return _rk4(m, be, q, qd, tau, h[0], None)
+
+
+def rk4_step_wall(m: Model, be: Backend, q: Comps, qd: Comps, tau: Comps, h: Comps,
+                  wall: Comps) -> list:
+    """rk4_step with the elastic wall's force on the end-effector (WALL_COMPONENTS)."""
+    return _rk4(m, be, q, qd, tau, h[0], wall)
+
+
 # ---------------------------------------------------------------- registry
 @dataclass(frozen=True)
 class Kernel:
     """A kernel body, its input groups (n components each), whether it takes
-    a wrench group f, and the shape of its output for n joints."""
+    a wrench group f, the shape of its output for n joints, and groups of a
+    fixed size after the others (``extra``: (name, size) pairs)."""
     body: Callable[..., list]
     inputs: tuple[str, ...]
     shape: Callable[[int], tuple[int, ...]]
     wrench: bool = False
+    extra: tuple[tuple[str, int], ...] = ()
 
 
 KERNELS: dict[str, Kernel] = {
@@ -256,6 +312,9 @@ KERNELS: dict[str, Kernel] = {
     "lagrange_derivatives": Kernel(id_lagrange_derivatives, ("q", "qd", "qdd"), lambda n: (n,), wrench=True),
     "forward_dynamics": Kernel(forward_dynamics, ("q", "qd", "tau"), lambda n: (n,), wrench=True),
     "regressor": Kernel(regressor_components, ("q", "qd", "qdr", "qddr"), lambda n: (n, 10 * n)),
+    "rk4_step": Kernel(rk4_step, ("q", "qd", "tau"), lambda n: (2 * n,), extra=(("h", 1),)),
+    "rk4_step_wall": Kernel(rk4_step_wall, ("q", "qd", "tau"), lambda n: (2 * n,),
+                            extra=(("h", 1), ("wall", WALL_COMPONENTS))),
 }
 
 
@@ -263,7 +322,8 @@ def _groups(m: Model, name: str, wrench: int | None) -> list[tuple[str, int]]:
     k = KERNELS[name]
     if wrench is not None and (not k.wrench or wrench not in (3, 6)):
         raise ValueError(f"kernel {name!r} takes no wrench of {wrench} components")
-    return [(g, m.n) for g in k.inputs] + ([] if wrench is None else [("f", wrench)])
+    return ([(g, m.n) for g in k.inputs] + list(k.extra)
+            + ([] if wrench is None else [("f", wrench)]))
 
 
 def trace_kernel(m: Model, name: str, wrench: int | None = None) -> "Traced":

@@ -33,6 +33,17 @@ def _groups(robot: Robot, name: str, wrench, rng, N=None):
         else:
             v = rng.uniform(-10 if g == "tau" else -3, 10 if g == "tau" else 3, shape + (robot.n,))
         out.append(v)
+    for g, size in KERNELS[name].extra:
+        if g == "h":                           # an integration step [s]
+            v = rng.uniform(1e-4, 1e-2, shape + (1,))
+        else:                                  # a wall: point near the arm, unit normal, K, D
+            normal = rng.normal(size=shape + (3,))
+            normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
+            v = np.concatenate([rng.uniform(-0.6, 0.6, shape + (3,)), normal,
+                                rng.uniform(0.0, 5000.0, shape + (1,)),
+                                rng.uniform(0.0, 50.0, shape + (1,))], axis=-1)
+            assert v.shape[-1] == size
+        out.append(v)
     if wrench is not None:
         out.append(rng.uniform(-20, 20, shape + (wrench,)))
     return [v.tolist() if N is None else list(np.ascontiguousarray(v.T)) for v in out]

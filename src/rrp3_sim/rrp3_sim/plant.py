@@ -89,6 +89,11 @@ class Plant:
         self._fd = robot.kernel('forward_dynamics')
         self._fd_f = robot.kernel('forward_dynamics', 3)
         self._ee_velocity = robot.kernel('ee_velocity')
+        # RK4 as one generated kernel (C for the packaged robot), with and without the wall.
+        self._rk4 = robot.kernel('rk4_step')
+        self._rk4_wall = robot.kernel('rk4_step_wall')
+        self._h = [self.h]
+        self._wall_key = self._wall_components = None
         # The state is kept as lists of floats (what the step computes on);
         # q, qd, effort and contact_force give it as arrays.
         self._q, self._qd = q0.tolist(), qd0.tolist()
@@ -129,7 +134,9 @@ class Plant:
     # -- the model -------------------------------------------------------
     # The step runs on Python floats (lists of components) and the robot's
     # one-state kernels: for 3 joints a float operation is ~20x cheaper than
-    # a numpy call on a (3,) array. The public methods take and return arrays.
+    # a numpy call on a (3,) array; an RK4 step is one kernel call
+    # (kernels.rk4_step / rk4_step_wall: the four stages, the wall's force in
+    # each). The public methods take and return arrays.
     def saturate(self, tau) -> np.ndarray:
         """Clip each effort to the robot's effort limit [N m | N]."""
         return np.clip(tau, -self._limit, self._limit)
@@ -153,6 +160,14 @@ class Plant:
         f = self._wall_force(q, qd)
         return self._fd(q, qd, u) if f is None else self._fd_f(q, qd, u, list(f))
 
+    def _wall_group(self) -> list:
+        """The wall as rk4_step_wall's input group (kernels.WALL_COMPONENTS), per wall."""
+        w = self.wall
+        if self._wall_key is not w:
+            self._wall_key = w
+            self._wall_components = [*w.point, *w.normal, float(w.stiffness), float(w.damping)]
+        return self._wall_components
+
     def _first_acc(self, q: list, qd: list, u: list) -> tuple:
         """_acc at the current state: the wall's force there was computed at the
         end of the last step (contact_force), with this wall; it is not computed again."""
@@ -173,22 +188,12 @@ class Plant:
         u = [t if t != t else (m if t > m else (-m if t < -m else t))
              for t, m in zip(tau, self._limit_list, strict=True)]
         q, qd, h = self._q, self._qd, self.h
-        acc = self._fd if self.wall is None else self._acc
+        n = self._n
         if self.integrator == 'rk4':
-            hh = 0.5 * h
-            a1 = self._first_acc(q, qd, u)
-            q2 = [x + hh * v for x, v in zip(q, qd)]
-            v2 = [v + hh * a for v, a in zip(qd, a1)]
-            a2 = acc(q2, v2, u)
-            q3 = [x + hh * v for x, v in zip(q, v2)]
-            v3 = [v + hh * a for v, a in zip(qd, a2)]
-            a3 = acc(q3, v3, u)
-            q4 = [x + h * v for x, v in zip(q, v3)]
-            v4 = [v + h * a for v, a in zip(qd, a3)]
-            a4 = acc(q4, v4, u)
-            h6 = h / 6.0
-            qn = [x + h6 * (v1 + 2.0 * (w2 + w3) + w4) for x, v1, w2, w3, w4 in zip(q, qd, v2, v3, v4)]
-            vn = [v + h6 * (b1 + 2.0 * (b2 + b3) + b4) for v, b1, b2, b3, b4 in zip(qd, a1, a2, a3, a4)]
+            # Classic RK4 (kernels.rk4_step): the four stages in one kernel call.
+            out = (self._rk4(q, qd, u, self._h) if self.wall is None
+                   else self._rk4_wall(q, qd, u, self._h, self._wall_group()))
+            qn, vn = list(out[:n]), list(out[n:])
         else:
             a = self._first_acc(q, qd, u)
             vn = [v + h * b for v, b in zip(qd, a)]

@@ -101,7 +101,8 @@ def test_divergence_keeps_the_last_finite_state(robot):
 
 
 class _NanRobot:
-    """The robot, whose forward dynamics turns NaN once ``diverge`` is set."""
+    """The robot, whose forward dynamics (and so its RK4 steps) turns NaN once
+    ``diverge`` is set."""
 
     def __init__(self, robot):
         self._r = robot
@@ -112,9 +113,10 @@ class _NanRobot:
 
     def kernel(self, name, *args):
         fn = self._r.kernel(name, *args)
-        if name != 'forward_dynamics':
+        size = {'forward_dynamics': 3, 'rk4_step': 6, 'rk4_step_wall': 6}.get(name)
+        if size is None:
             return fn
-        return lambda *groups: (math.nan,) * 3 if self.diverge else fn(*groups)
+        return lambda *groups: (math.nan,) * size if self.diverge else fn(*groups)
 
 
 def test_same_inputs_give_bit_identical_runs(robot):
@@ -159,10 +161,11 @@ def test_force_sensor_filter_and_noise_are_reproducible():
 
 @pytest.mark.parametrize('integrator', ['rk4', 'semi_implicit_euler'])
 def test_step_is_its_integrator_on_the_public_model_bit_for_bit(robot, integrator):
-    """In and out of contact, the step equals its integrator written with
-    Plant.acceleration (which computes the wall's force afresh): the first
-    stage's reuse of the last contact force changes nothing, and a wall
-    replaced between steps (a parameter change) is the one the next step uses."""
+    """In and out of contact, the step (RK4: the generated rk4_step kernels;
+    semi-implicit Euler: Python, its stage reusing the last contact force)
+    equals its integrator written with Plant.acceleration (which computes the
+    wall's force afresh with rrp3_sim.wall), and a wall replaced between
+    steps (a parameter change) is the one the next step uses."""
     q0 = np.array([0.0, -0.15, 0.0])
     p0 = robot.ee_position(q0)            # pushing q2 up moves the end-effector to -y
     wall = Wall(tuple(p0 - [0.0, 0.005, 0.0]), (0.0, 1.0, 0.0), 2000.0, 20.0)
