@@ -207,7 +207,8 @@ def _direct_writer(w):
             recs = self.records
             stream.write(index_head(index_opcode, 6 + 16 * len(recs), self.channel_id,
                                     16 * len(recs)))
-            stream.write(struct.pack(f'<{2 * len(recs)}Q', *[x for r in recs for x in r]))
+            if recs:
+                stream.write(np.array(recs, dtype='<u8').tobytes())    # (log time, offset) pairs
 
     def direct(channel: int, seq: int, t_ns: int, raw: bytes) -> None:
         if stats.message_count == 0:
@@ -272,7 +273,7 @@ def _direct_writer(w):
             heads['log'] = heads['publish'] = tt[seg]
             hb = heads.tobytes()
             pieces: list = [None] * (2 * m)
-            pieces[0::2] = [hb[i:i + 31] for i in range(0, 31 * m, 31)]
+            pieces[0::2] = np.frombuffer(hb, dtype='V31').tolist()     # m heads of 31 bytes
             pieces[1::2] = raws[j:stop]
             buf.write(b''.join(pieces))
             chs, ts = ch[seg], tt[seg]
