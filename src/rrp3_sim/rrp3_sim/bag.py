@@ -18,12 +18,14 @@ Jazzy typestore, plus rrp3_msgs registered from its installed .msg files.
 from __future__ import annotations
 
 import heapq
+from collections import Counter
 import sqlite3
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable, Optional, Sequence
 
+import numpy as np
 import yaml
 from rosbags.interfaces import Qos
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
@@ -89,6 +91,29 @@ def typestore():
     return _TYPESTORE
 
 
+_TYPE_HASHES: dict = {}
+
+
+def type_hash(typename: str) -> str:
+    """The type's RIHS01 hash (typestore().hash_rihs01), computed once per type."""
+    h = _TYPE_HASHES.get(typename)
+    if h is None:
+        h = _TYPE_HASHES[typename] = typestore().hash_rihs01(typename)
+    return h
+
+
+_MESSAGE_DEFINITIONS: dict = {}
+
+
+def message_definition(typename: str) -> bytes:
+    """The type's ros2msg schema text (typestore().generate_msgdef), made once per type."""
+    d = _MESSAGE_DEFINITIONS.get(typename)
+    if d is None:
+        msgdef, _ = typestore().generate_msgdef(typename, ros_version=2)
+        d = _MESSAGE_DEFINITIONS[typename] = msgdef.encode()
+    return d
+
+
 def cdr_length(typename: str, raw: bytes) -> int:
     """The length of the CDR message in raw, without trailing padding.
 
@@ -101,10 +126,32 @@ def cdr_length(typename: str, raw: bytes) -> int:
     return 4 + pos
 
 
+#: libyaml's emitter when PyYAML has it: the same text as the pure-Python
+#: SafeDumper for the bag's documents (plain mappings, lists, strings and
+#: numbers; test_bag checks it), ~5x faster (a fast run's bag is written in
+#: milliseconds, its two metadata documents took 17 ms each).
+_YAML_DUMPER = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
+
+
+def dump_yaml(doc) -> str:
+    """yaml.safe_dump(doc, sort_keys=False), with libyaml when available."""
+    return yaml.dump(doc, Dumper=_YAML_DUMPER, sort_keys=False)
+
+
+_QOS_YAML: dict = {}
+
+
 def qos_yaml(profiles: Sequence[Qos]) -> str:
     """offered_qos_profiles as rosbag2 (metadata version 9) serialises them
-    into an MCAP channel's metadata: a YAML list of profiles, '' for none."""
-    return yaml.safe_dump(dump_qos_v9(list(profiles)), sort_keys=False) if profiles else ''
+    into an MCAP channel's metadata: a YAML list of profiles, '' for none.
+    (Kept per distinct list: every topic of the suite offers the same.)"""
+    if not profiles:
+        return ''
+    key = repr(list(profiles))
+    text = _QOS_YAML.get(key)
+    if text is None:
+        text = _QOS_YAML[key] = dump_yaml(dump_qos_v9(list(profiles)))
+    return text
 
 
 @dataclass
@@ -121,6 +168,8 @@ class _Topic:
 _DIRECT_MCAP_VERSIONS = ('1.6.0',)
 #: A Message record's head: opcode, record length, channel, sequence, log and publish time.
 _MESSAGE_HEAD = struct.Struct('<BQHIQQ')
+#: A MessageIndex record's head: opcode, record length, channel, length of the records.
+_INDEX_HEAD = struct.Struct('<BQHI')
 
 
 def _direct_writer(w):
@@ -148,6 +197,18 @@ def _direct_writer(w):
         return None
     head, opcode = _MESSAGE_HEAD.pack, Opcode.MESSAGE
     counts = stats.channel_message_counts
+    index_head, index_opcode = _INDEX_HEAD.pack, Opcode.MESSAGE_INDEX
+
+    class Index(MessageIndex):
+        """A MessageIndex written in two packs (MessageIndex.write's bytes,
+        without two struct.pack calls and writes per message)."""
+
+        def write(self, stream) -> None:
+            recs = self.records
+            stream.write(index_head(index_opcode, 6 + 16 * len(recs), self.channel_id,
+                                    16 * len(recs)))
+            if recs:
+                stream.write(np.array(recs, dtype='<u8').tobytes())    # (log time, offset) pairs
 
     def direct(channel: int, seq: int, t_ns: int, raw: bytes) -> None:
         if stats.message_count == 0:
@@ -167,7 +228,7 @@ def _direct_writer(w):
             c.message_end_time = t_ns
         index = c.message_indices.get(channel)
         if index is None:
-            index = c.message_indices[channel] = MessageIndex(channel_id=channel, records=[])
+            index = c.message_indices[channel] = Index(channel_id=channel, records=[])
         buf = c.record_writer._buffer
         index.records.append((t_ns, buf.tell()))
         c.num_messages += 1
@@ -175,6 +236,71 @@ def _direct_writer(w):
         buf.write(raw)
         if buf.tell() > chunk_size:
             finalize()
+
+    heads_dtype = np.dtype([('op', 'u1'), ('len', '<u8'), ('channel', '<u2'), ('seq', '<u4'),
+                            ('log', '<u8'), ('publish', '<u8')])        # _MESSAGE_HEAD's layout
+
+    def many(channels: list, seq0: int, times: list, raws: list) -> None:
+        """direct(channels[k], seq0 + 1 + k, times[k], raws[k]) for each k, in
+        order: the same bytes, with the heads, offsets and indexes of a chunk's
+        messages computed at once and one buffer write per chunk."""
+        n = len(raws)
+        if n == 0:
+            return
+        tt = np.asarray(times, dtype=np.int64)
+        if int(tt.min()) < 0 or seq0 + n >= 2**32:      # what struct.pack would refuse
+            for k in range(n):
+                direct(channels[k], seq0 + 1 + k, times[k], raws[k])
+            return
+        ch = np.asarray(channels, dtype=np.int64)
+        size = np.fromiter(map(len, raws), dtype=np.int64, count=n) + 31    # head + data
+        ends = np.cumsum(size)                      # offsets from the first message's start
+        j = 0
+        while j < n:
+            c = chunks
+            buf = c.record_writer._buffer
+            pos0, base = buf.tell(), (int(ends[j - 1]) if j else 0)
+            # This chunk ends with the first message whose end passes chunk_size.
+            stop = min(int(np.searchsorted(ends, chunk_size - pos0 + base, side='right')) + 1, n)
+            seg = slice(j, stop)
+            m = stop - j
+            starts = ends[seg] - size[seg] + (pos0 - base)          # in the chunk's buffer
+            heads = np.empty(m, dtype=heads_dtype)
+            heads['op'] = opcode
+            heads['len'] = size[seg] - 9
+            heads['channel'] = ch[seg]
+            heads['seq'] = np.arange(seq0 + 1 + j, seq0 + 1 + stop)
+            heads['log'] = heads['publish'] = tt[seg]
+            hb = heads.tobytes()
+            pieces: list = [None] * (2 * m)
+            pieces[0::2] = np.frombuffer(hb, dtype='V31').tolist()     # m heads of 31 bytes
+            pieces[1::2] = raws[j:stop]
+            buf.write(b''.join(pieces))
+            chs, ts = ch[seg], tt[seg]
+            ids, first = np.unique(chs, return_index=True)
+            indices = c.message_indices
+            for cid in ids[np.argsort(first)].tolist():     # in order of first appearance
+                index = indices.get(cid)
+                if index is None:
+                    index = indices[cid] = Index(channel_id=cid, records=[])
+                mask = chs == cid
+                index.records.extend(zip(ts[mask].tolist(), starts[mask].tolist()))
+                counts[cid] += int(mask.sum())
+            lo, hi = int(ts.min()), int(ts.max())
+            if stats.message_count == 0 or lo < stats.message_start_time:
+                stats.message_start_time = lo
+            if hi > stats.message_end_time:
+                stats.message_end_time = hi
+            stats.message_count += m
+            if c.num_messages == 0 or lo < c.message_start_time:
+                c.message_start_time = lo
+            if hi > c.message_end_time:
+                c.message_end_time = hi
+            c.num_messages += m
+            if buf.tell() > chunk_size:
+                finalize()
+            j = stop
+    direct.many = many
     return direct
 
 
@@ -192,14 +318,12 @@ class _Mcap:
         self._direct = _direct_writer(self._w)
 
     def channel(self, t: _Topic) -> int:
-        ts = typestore()
         if t.typename not in self._schemas:
-            msgdef, _ = ts.generate_msgdef(t.typename, ros_version=2)
             self._schemas[t.typename] = self._w.register_schema(t.typename, 'ros2msg',
-                                                                msgdef.encode())
+                                                                message_definition(t.typename))
         return self._w.register_channel(t.name, 'cdr', self._schemas[t.typename], {
             'offered_qos_profiles': qos_yaml(t.qos),
-            'topic_type_hash': ts.hash_rihs01(t.typename)})
+            'topic_type_hash': type_hash(t.typename)})
 
     def write(self, channel: int, seq: int, t_ns: int, raw: bytes) -> None:
         if self._direct is not None:
@@ -208,9 +332,16 @@ class _Mcap:
             self._w.add_message(channel, log_time=t_ns, data=raw, publish_time=t_ns,
                                 sequence=seq)
 
+    def write_many(self, channels: list, seq0: int, times: list, raws: list) -> None:
+        """write(channels[k], seq0 + 1 + k, times[k], raws[k]) for each k, in order."""
+        if self._direct is not None:
+            self._direct.many(channels, seq0, times, raws)
+        else:
+            for k in range(len(raws)):
+                self.write(channels[k], seq0 + 1 + k, times[k], raws[k])
+
     def close(self, metadata: dict) -> None:
-        self._w.add_metadata('rosbag2', {'serialized_metadata': yaml.safe_dump(
-            metadata, sort_keys=False)})
+        self._w.add_metadata('rosbag2', {'serialized_metadata': dump_yaml(metadata)})
         self._w.finish()
         self._f.close()
 
@@ -230,15 +361,19 @@ class _Sqlite3:
     def write(self, channel, seq: int, t_ns: int, raw: bytes) -> None:
         self._w.write(channel, t_ns, raw)
 
+    def write_many(self, channels: list, seq0: int, times: list, raws: list) -> None:
+        for k in range(len(raws)):
+            self.write(channels[k], seq0 + 1 + k, times[k], raws[k])
+
     def close(self, metadata: dict) -> None:
         self._w.close()
         # rosbags writes ros_distro 'rosbags' into three places; rosbag2 Jazzy writes 'jazzy'.
-        (self._bag_dir / 'metadata.yaml').write_text(yaml.safe_dump(
-            {'rosbag2_bagfile_information': metadata}, sort_keys=False))
+        (self._bag_dir / 'metadata.yaml').write_text(dump_yaml(
+            {'rosbag2_bagfile_information': metadata}))
         (db,) = self._bag_dir.glob('*.db3')
         with sqlite3.connect(db) as con:
             con.execute('UPDATE schema SET ros_distro = ?', (ROS_DISTRO,))
-            con.execute('UPDATE metadata SET metadata = ?', (yaml.safe_dump(metadata, sort_keys=False),))
+            con.execute('UPDATE metadata SET metadata = ?', (dump_yaml(metadata),))
         con.close()
 
 
@@ -342,6 +477,76 @@ class BagWriter:
         t_ns, raw = self._accept(topic, t_ns, raw)
         self._put(t_ns, self._seq, topic, raw)
 
+    def write_ordered_many(self, topics: Sequence[str], times: Sequence[int],
+                           raws: Sequence[bytes]) -> None:
+        """write_ordered(topics[k], times[k], raws[k]) for each k, in order, into
+        the same file, without the per-message calls. A topic's first message
+        (its channel) and the messages of a topic whose QoS the graph has not
+        given yet (asked again every QOS_ASK_EVERY) take write_ordered's path;
+        the runs of messages between them are checked, counted and written at
+        once (_Mcap.write_many). The fast mode writes its whole bag with one
+        call. BagError as write_ordered for the first message out of order
+        (the ones before it are written)."""
+        n = len(topics)
+        if len(times) != n or len(raws) != n:
+            raise ValueError(f'{n} topics, {len(times)} times and {len(raws)} messages')
+        if self._pending:
+            self._flush(None)
+        tt = np.asarray(times)
+        if tt.dtype.kind not in 'iu':            # write_ordered takes int(t_ns)
+            tt = np.array([int(t) for t in times], dtype=np.int64)
+        times = tt.tolist()
+        # The first message out of order, if any: everything before it is written.
+        bad = None
+        if n and self._last is not None and times[0] < self._last:
+            bad = 0
+        elif n > 1:
+            neg = np.flatnonzero(np.diff(tt) < 0)
+            bad = int(neg[0]) + 1 if len(neg) else None
+        end = n if bad is None else bad
+        names = list(dict.fromkeys(topics))
+        k = 0
+        while k < end:
+            waiting = [t for t in names if not self._ready(t)]
+            nxt = end
+            for t in waiting:                     # the next message that needs write_ordered
+                try:
+                    nxt = min(nxt, topics.index(t, k, nxt))
+                except ValueError:
+                    pass
+            self._write_run(topics, times, raws, k, nxt)
+            if nxt < end:
+                self.write_ordered(topics[nxt], times[nxt], raws[nxt])
+            k = nxt + 1
+        if bad is not None:
+            self.write_ordered(topics[bad], times[bad], raws[bad])    # raises, saying why
+
+    def _ready(self, topic: str) -> bool:
+        """Nothing left to do for the topic's next message but to write it."""
+        t = self._topics[topic]
+        return t.channel is not None and t.trim is not None and (bool(t.qos) or
+                                                                 t.asked >= QOS_ASKS)
+
+    def _write_run(self, topics, times: list, raws, a: int, b: int) -> None:
+        """Messages a..b-1 of write_ordered_many, of ready topics, in order."""
+        if b <= a:
+            return
+        tops, raw = topics[a:b], list(raws[a:b])
+        for name, m in Counter(tops).items():
+            t = self._topics[name]
+            self.written[name] += m
+            self._counts[name] += m
+            if t.trim:                            # rclpy's padding (rare: see _accept)
+                for i in (i for i, x in enumerate(tops) if x == name):
+                    raw[i] = bytes(raw[i][:cdr_length(t.typename, raw[i])])
+        channel = {name: self._topics[name].channel for name in set(tops)}
+        self._store.write_many([channel[x] for x in tops], self._seq, times[a:b], raw)
+        self._seq += b - a
+        if self._start is None:
+            self._start = times[a]
+        self._last = self._end = times[b - 1]
+        self._newest = self._last if self._newest is None else max(self._newest, self._last)
+
     def _flush(self, until_ns: Optional[int]) -> None:
         """Write the queued messages with log time <= until_ns (all for None), in order."""
         while self._pending and (until_ns is None or self._pending[0][0] <= until_ns):
@@ -374,7 +579,6 @@ class BagWriter:
     def metadata(self) -> dict:
         """The bag's metadata as rosbag2 Jazzy writes it (metadata.yaml's
         ``rosbag2_bagfile_information``)."""
-        ts = typestore()
         start = self._start or 0
         duration = (self._end - self._start) if self._start is not None else 0
         count = sum(self._counts.values())
@@ -388,7 +592,7 @@ class BagWriter:
                 'topic_metadata': {
                     'name': t.name, 'type': t.typename, 'serialization_format': 'cdr',
                     'offered_qos_profiles': dump_qos_v9(list(t.qos)),
-                    'type_description_hash': ts.hash_rihs01(t.typename)},
+                    'type_description_hash': type_hash(t.typename)},
                 'message_count': self._counts[t.name]} for t in self._topics.values()],
             'compression_format': '',
             'compression_mode': '',
@@ -410,8 +614,8 @@ class BagWriter:
         meta = self.metadata()
         self._store.close(meta)
         if self.storage == 'mcap':
-            (self.path / 'metadata.yaml').write_text(yaml.safe_dump(
-                {'rosbag2_bagfile_information': meta}, sort_keys=False))
+            (self.path / 'metadata.yaml').write_text(dump_yaml(
+                {'rosbag2_bagfile_information': meta}))
         self._store = None
 
 

@@ -243,6 +243,79 @@ def test_write_ordered_writes_the_file_write_writes(tmp_path):
     w.close()
 
 
+@pytest.mark.parametrize('storage,compression',
+                         [('mcap', 'none'), ('mcap', 'zstd'), ('sqlite3', 'none')])
+def test_write_ordered_many_writes_the_file_write_ordered_writes(tmp_path, storage, compression):
+    """The fast mode's bulk path: the same file as one write_ordered per
+    message, byte for byte (MCAP), over several chunks, with equal log
+    times, padded messages to trim, a topic whose QoS the graph lists only
+    late (asked again), a topic without messages and one written before."""
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    ts = typestore()
+    F64 = ts.types['std_msgs/msg/Float64MultiArray']
+    layout = ts.types['std_msgs/msg/MultiArrayLayout']([], 0)
+    rng = np.random.default_rng(5)
+    padded = serialize_message(JointState(name=['a'], position=[1.0], velocity=[2.0]))
+    assert cdr_length('sensor_msgs/msg/JointState', padded) < len(padded) - 3
+    msgs = []
+    for k in range(12000):                                    # ~2.4 MB: several chunks
+        t = 10**9 + 1_000_000 * (k // 4)
+        if k % 4 == 3:
+            msgs.append(('/js', t, padded))
+        else:
+            msgs.append(('/a' if k % 4 else '/b', t, ts.serialize_cdr(
+                F64(layout, rng.normal(size=5 + k % 40)), 'std_msgs/msg/Float64MultiArray')))
+
+    def write(d, many):
+        asked = []
+
+        def qos_of(topic):                  # /b is on the graph from its 250th message on
+            asked.append(topic)
+            return [] if topic == '/b' and asked.count('/b') < 4 else [_RELIABLE_QOS]
+        w = BagWriter(d, storage, compression=compression, qos_of=qos_of)
+        for topic in ('/a', '/b', '/js', '/none'):
+            w.add_topic(topic, 'sensor_msgs/msg/JointState' if topic == '/js'
+                        else 'std_msgs/msg/Float64MultiArray')
+        w.write_ordered('/a', 10**9, msgs[1][2])
+        if many:
+            topics, times, raws = map(list, zip(*msgs))
+            w.write_ordered_many(topics[:5], times[:5], raws[:5])     # two calls, one run of each
+            w.write_ordered_many(topics[5:], times[5:], raws[5:])
+        else:
+            for m in msgs:
+                w.write_ordered(*m)
+        w.close()
+        files = sorted(p for p in d.iterdir() if p.name != 'metadata.yaml')
+        data = ([p.read_bytes() for p in files] if storage == 'mcap'
+                else [(c, t, bytes(raw)) for c, t, raw in _raw_messages(d)])
+        return data, (d / 'metadata.yaml').read_text(), w.written, asked
+    one, many = write(tmp_path / 'one' / 'bag', False), write(tmp_path / 'many' / 'bag', True)
+    assert one == many
+    assert many[3].count('/b') == 4
+    if storage == 'mcap':
+        _, summary, _ = check_mcap(tmp_path / 'many' / 'bag' / 'bag_0.mcap')
+        assert len(summary.chunk_indexes) > 1
+    w = BagWriter(tmp_path / 'late' / 'bag', storage)
+    w.add_topic('/a', 'std_msgs/msg/Float64MultiArray')
+    raw = msgs[1][2]
+    with pytest.raises(BagError, match='log time 9 ns before 11 ns'):
+        w.write_ordered_many(['/a'] * 3, [10, 11, 9], [raw] * 3)
+    with pytest.raises(BagError, match='log time 10 ns before 11 ns'):
+        w.write_ordered_many(['/a'] * 2, [10, 12], [raw] * 2)       # before the last written
+    with pytest.raises(ValueError, match='2 topics, 1 times'):
+        w.write_ordered_many(['/a'] * 2, [12], [raw] * 2)
+    w.close()
+    assert w.written['/a'] == 2 and read_bag(tmp_path / 'late' / 'bag').count('/a') == 2
+
+
+def _raw_messages(bag_dir):
+    """(connection id, log time, raw) of every message of a bag, in file order."""
+    from rosbags.rosbag2 import Reader
+    with Reader(bag_dir) as r:
+        return [(c.id, t, raw) for c, t, raw in r.messages()]
+
+
 def test_qos_is_asked_when_the_first_message_arrives_not_when_it_is_flushed(tmp_path):
     """A reorder window longer than the run holds every message until close,
     when the recorder's publishers are gone from the graph: the QoS asked at
@@ -276,3 +349,27 @@ def test_qos_is_asked_when_the_first_message_arrives_not_when_it_is_flushed(tmp_
     meta = yaml.safe_load((tmp_path / 'c' / 'metadata.yaml').read_text())
     (topic,) = meta['rosbag2_bagfile_information']['topics_with_message_count']
     assert len(topic['topic_metadata']['offered_qos_profiles']) == 1
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_yaml_written_with_libyaml_is_what_pyyaml_writes(tmp_path, storage):
+    """metadata.yaml, the rosbag2 metadata record and the channels' QoS are
+    written with libyaml's emitter when PyYAML has it (dump_yaml): the text
+    must be the pure-Python SafeDumper's."""
+    from mcap.reader import make_reader
+    ts = typestore()
+    w = BagWriter(tmp_path / 'b', storage, qos_of=lambda t: [_RELIABLE_QOS, _RELIABLE_QOS])
+    w.add_topic('/joint_states', 'sensor_msgs/msg/JointState')
+    w.add_topic('/other', 'std_msgs/msg/Float64MultiArray')
+    for k in range(5):
+        w.write('/joint_states', k, ts.serialize_cdr(_joint_state(ts, k), 'sensor_msgs/msg/JointState'))
+    w.close()
+    texts = [(tmp_path / 'b' / 'metadata.yaml').read_text()]
+    if storage == 'mcap':
+        with open(tmp_path / 'b' / 'b_0.mcap', 'rb') as f:
+            r = make_reader(f)
+            texts += [m.metadata['serialized_metadata'] for m in r.iter_metadata()]
+            texts += [c.metadata['offered_qos_profiles'] for c in r.get_summary().channels.values()]
+        assert len(texts) == 4
+    for text in texts:
+        assert text == yaml.safe_dump(yaml.safe_load(text), sort_keys=False)
