@@ -380,6 +380,8 @@ class _Sqlite3:
 #: How often a writer asks the graph for a topic's QoS while it has none.
 QOS_ASK_EVERY = 100
 QOS_ASKS = 10
+#: How often (wall seconds) a recorder asks again while a topic's QoS is unknown.
+QOS_RETRY_S = 0.05
 
 
 @dataclass
@@ -566,6 +568,19 @@ class BagWriter:
         if self._start is None:
             self._start = t_ns
         self._end = t_ns
+
+    def ask_missing_qos(self) -> int:
+        """Ask again for the offered QoS of each topic that has messages but
+        none yet and whose channel is not written yet; how many still lack
+        it. A recorder calls this from its loop every QOS_RETRY_S of wall
+        time: under load the graph can lag seconds behind the first messages,
+        and a short run may be over before its 100th."""
+        missing = 0
+        for t in self._topics.values():
+            if not t.qos and t.channel is None and self.written[t.name] > 0:
+                self._ask_qos(t)
+                missing += not t.qos
+        return missing
 
     def _ask_qos(self, t: _Topic) -> None:
         t.asked += 1

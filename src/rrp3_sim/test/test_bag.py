@@ -351,6 +351,41 @@ def test_qos_is_asked_when_the_first_message_arrives_not_when_it_is_flushed(tmp_
     assert len(topic['topic_metadata']['offered_qos_profiles']) == 1
 
 
+def test_a_graph_that_lags_the_whole_run_is_asked_again_from_the_loop(tmp_path):
+    """Under load the graph can list a topic's publishers only seconds after
+    its messages arrive; a short run is over before its 100th message. The
+    recorder's loop asks again (ask_missing_qos) while the publishers are up,
+    before the channel is written."""
+    listed = [False]
+    asked = []
+
+    def qos_of(topic):
+        asked.append(topic)
+        return [_RELIABLE_QOS] if listed[0] else []
+    w = BagWriter(tmp_path / 'b', 'mcap', reorder_window_ns=60 * 10**9, qos_of=qos_of)
+    w.add_topic('/a', 'std_msgs/msg/Float64MultiArray')
+    w.add_topic('/quiet', 'std_msgs/msg/Float64MultiArray')
+    ts = typestore()
+    raw = ts.serialize_cdr(ts.types['std_msgs/msg/Float64MultiArray'](
+        ts.types['std_msgs/msg/MultiArrayLayout']([], 0), np.zeros(3)),
+        'std_msgs/msg/Float64MultiArray')
+    assert w.ask_missing_qos() == 0 and asked == []      # no message yet: nothing to ask
+    for k in range(5):
+        w.write('/a', k * 1_000_000, raw)
+    assert asked == ['/a']                                # the first message
+    assert w.ask_missing_qos() == 1                       # still not on the graph
+    listed[0] = True
+    assert w.ask_missing_qos() == 0
+    n = len(asked)
+    assert w.ask_missing_qos() == 0 and len(asked) == n   # known: never asked again
+    listed[0] = False                                     # the publishers are gone
+    w.close()
+    meta = yaml.safe_load((tmp_path / 'b' / 'metadata.yaml').read_text())
+    by_name = {t['topic_metadata']['name']: t['topic_metadata']['offered_qos_profiles']
+               for t in meta['rosbag2_bagfile_information']['topics_with_message_count']}
+    assert len(by_name['/a']) == 1 and by_name['/quiet'] == []
+
+
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_yaml_written_with_libyaml_is_what_pyyaml_writes(tmp_path, storage):
     """metadata.yaml, the rosbag2 metadata record and the channels' QoS are

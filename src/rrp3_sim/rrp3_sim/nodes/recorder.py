@@ -40,7 +40,8 @@ from rrp3_controllers.validation import ParameterValueError
 from rrp3_description import interfaces as itf
 from rrp3_description.resources import load_parameter_defaults
 
-from ..bag import COMPRESSIONS, STORAGES, SUITE_TOPICS, BagError, BagWriter, typestore
+from ..bag import (COMPRESSIONS, QOS_RETRY_S, STORAGES, SUITE_TOPICS, BagError, BagWriter,
+                   typestore)
 from ..processes import RECORDER_DRAIN_MAX_S as DRAIN_MAX_S
 
 #: After a stop signal a topic that stays quiet this long (wall seconds)
@@ -309,10 +310,13 @@ def main(args=None) -> int:
         # The recorded topics on their own wait set, the rest (parameters,
         # events) through the executor: README, "Interfaces".
         spin = ControlSpin(rec.node, ex, rec.subscriptions)
-        last_report = time.monotonic()
+        last_report = last_qos = time.monotonic()
         while not stop_requested():
-            spin.spin_once(0.1)
+            spin.spin_once(QOS_RETRY_S)
             now = time.monotonic()
+            if now - last_qos >= QOS_RETRY_S:       # the graph may lag behind the messages
+                last_qos = now
+                rec.bag.ask_missing_qos()
             if now - last_report >= PROGRESS_S:
                 last_report = now
                 if rec.lag_ns > LAG_WARN_S * 1e9:
@@ -331,6 +335,7 @@ def main(args=None) -> int:
                 last_report = now
                 rec.log.info('draining after the stop signal: ' + rec.progress())
             spin.spin_once(0.05)
+            rec.bag.ask_missing_qos()
     except ParameterValueError as e:
         print(f'[ERROR] invalid parameter: {e}', file=sys.stderr, flush=True)
         code = 2
