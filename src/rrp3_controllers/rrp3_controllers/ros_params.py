@@ -450,7 +450,7 @@ def run_node(make_node: Callable[[], object], spin: Callable[[object], None],
 def spin_until_shutdown(node, period_s: float = 0.1, control: Iterable = ()) -> None:
     """Spin node until the context shuts down or a stop signal arrives,
     waking every period_s at the latest (so that the signal is seen).
-    ``control``: subscriptions served on their own wait set (ControlSpin)."""
+    ``control``: spin with ControlSpin, these subscriptions taken first."""
     from rclpy.executors import SingleThreadedExecutor
     ex = SingleThreadedExecutor()
     ex.add_node(node)

@@ -162,7 +162,6 @@ class RecorderNode:
         # Deep reliable history: the recorder wants every message (the nodes'
         # expected_subscribers make a run wait until it is matched).
         qos = QoSProfile(depth=itf.PUBLISHER_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
-        self.subscriptions: list = []           # served on their own wait set (ControlSpin)
         for topic in s['topics']:
             typename = self._typename(topic)
             if typename is None:
@@ -212,7 +211,6 @@ class RecorderNode:
             while (got := take(cls, True)) is not None:
                 handle(*got)
         sub = self.node.create_subscription(cls, topic, burst, qos, raw=True)
-        self.subscriptions.append(sub)
 
     def _handler(self, topic: str, typename: str):
         stamp_of = _stamp_reader(typename)
@@ -307,9 +305,8 @@ def main(args=None) -> int:
         rec = RecorderNode()
         ex = SingleThreadedExecutor()
         ex.add_node(rec.node)
-        # The recorded topics on their own wait set, the rest (parameters,
-        # events) through the executor: README, "Interfaces".
-        spin = ControlSpin(rec.node, ex, rec.subscriptions)
+        # The recorded topics on ControlSpin's wait set: README, "Interfaces".
+        spin = ControlSpin(rec.node, ex)
         last_report = last_qos = time.monotonic()
         while not stop_requested():
             spin.spin_once(QOS_RETRY_S)
