@@ -212,19 +212,20 @@ def running() -> bool:
     return rclpy.ok() and not _signals
 
 
-def drain(executor, limit: int = 64) -> None:
+def drain(executor, limit: int = 64) -> int:
     """Run the callbacks that are ready now, without waiting (at most limit):
     a late loop catches up on everything pending at once, where spin_once
-    would take one callback per call."""
+    would take one callback per call. Returns how many ran."""
     from rclpy.executors import ShutdownException, TimeoutException
-    for _ in range(limit):
+    for n in range(limit):
         try:
             handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0.0)
         except (TimeoutException, ShutdownException):
-            return
+            return n
         handler()
         if handler.exception() is not None:
             raise handler.exception()
+    return limit
 
 
 #: How often (wall seconds, at most) a ControlSpin also runs the executor
@@ -283,13 +284,21 @@ class ControlSpin:
     def spin_once(self, timeout_s: float) -> int:
         """Run the executor if its period is due; then wait timeout_s at most
         (less if the period is due sooner) and run what is ready. Returns how
-        many subscription callbacks ran."""
+        many callbacks ran. When the executor's turn ran any, it returns
+        without waiting: the executor serves the control subscriptions too,
+        so what the caller waits for may be among them."""
         now = time.monotonic()
         if now >= self._next_service:
-            drain(self._executor)
+            ran = drain(self._executor)
             self._refresh()
+            self._next_service = time.monotonic() + self._period
+            if ran:
+                # The executor waits on every entity of the node, the control
+                # subscriptions too: what the caller waits for may have just
+                # run. Back to the caller, which checks (waiting on here would
+                # hold a lockstep step for the whole timeout).
+                return ran
             now = time.monotonic()
-            self._next_service = now + self._period
         wait_ns = int(max(0.0, min(timeout_s, self._next_service - now)) * 1e9)
         ws = self._ws
         ws.clear_entities()

@@ -122,3 +122,42 @@ def test_control_spin_takes_its_subscriptions_and_serves_the_rest_of_the_node(ma
     t0 = time.monotonic()
     assert spin.spin_once(0.05) == 0          # nothing to take: back after the timeout
     assert time.monotonic() - t0 < 2.0
+
+
+def test_control_spin_returns_at_once_when_the_executor_ran_the_awaited_callback(make_node):
+    """The executor's periodic turn waits on every entity of the node, the
+    control subscription too, so it may run the very callback the caller
+    waits for. spin_once then returns at once: waiting on would hold a
+    lockstep step for the whole timeout (it did: ~2 % of the steps stalled
+    for SERVICE_PERIOD_S)."""
+    import time
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+    from std_msgs.msg import Float64
+    from rrp3_controllers.ros_params import ControlSpin
+    node = make_node()
+    got = []
+    ctl = node.create_subscription(Float64, '/cs_awaited', lambda m: got.append(m.data), 1)
+    pub = node.create_publisher(Float64, '/cs_awaited', 10)
+    ex = SingleThreadedExecutor(context=node.context)
+    ex.add_node(node)
+    end = time.monotonic() + 10.0
+    while pub.get_subscription_count() < 1:
+        assert time.monotonic() < end, 'timed out waiting for matching'
+        ex.spin_once(timeout_sec=0.01)
+    probe = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, node.context.handle)
+    for i in range(3):
+        pub.publish(Float64(data=float(i)))
+        # Wait (without taking) until the message is there: the first
+        # spin_once of a new ControlSpin gives it to the executor's turn.
+        probe.clear_entities()
+        with ctl.handle:
+            probe.add_subscription(ctl.handle)
+        probe.wait(10 * 10**9)
+        assert ctl.handle.pointer in probe.get_ready_entities('subscription'), f'message {i}'
+        spin = ControlSpin(node, ex, [ctl], service_period_s=5.0)
+        t0 = time.monotonic()
+        assert spin.spin_once(5.0) >= 1
+        assert got == [float(k) for k in range(i + 1)]
+        # a wait that outlived its callback would take the whole 5 s
+        assert time.monotonic() - t0 < 2.5, f'message {i}: spin_once waited on after its callback'
