@@ -608,9 +608,13 @@ def main() -> int:
                 per = 1e6 / dds['rate']
                 plant_us = 1e6 / pa['rk4']
                 law_us = lr.get(dds['law'], {}).get('law_us', float('nan'))
-                rt_us = 1e6 / pp['rate']
+                # The round trip that waits as the nodes do (own wait sets), else the executor's.
+                rt = ws if ws else pp
+                rt_us = 1e6 / rt['rate']
+                rt_what = 'own wait sets' if ws else 'executor'
                 rows = [['wall time of one step', fmt(per), '', ''],
-                        ['  of which the bare round trip (ping-pong, same types)', fmt(rt_us), '', ''],
+                        [f'  of which the bare round trip (ping-pong, {rt_what}, same types)',
+                         fmt(rt_us), '', ''],
                         ['  the rest: the nodes\' own work (serial in lockstep)', fmt(per - rt_us), '', ''],
                         [f'budget at the target {TARGET_DDS:,} steps/s', fmt(1e6 / TARGET_DDS), '', '']]
 
@@ -631,7 +635,7 @@ def main() -> int:
                       title='(d) where one lockstep step goes (medians over the rounds)')
                 print('    rest, simulator: 3 more topics per step (wrench, pose, clock), fk + quaternion, '
                       'message filling; controller: building and publishing ~/state '
-                      '(ControllerState), the /clock subscription of use_sim_time (a second executor '
+                      '(ControllerState), the /clock subscription of use_sim_time (a second '
                       'wake-up per step), Measurement/reference, the parameter services in the wait set.')
                 both = c_sim + c_ctl
                 print(f'    CPU per step, both processes together: {fmt(both)} us for a {fmt(per)} us step '
