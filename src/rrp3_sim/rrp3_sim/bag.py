@@ -582,6 +582,11 @@ class BagWriter:
                 missing += not t.qos
         return missing
 
+    def topics_without_qos(self) -> list:
+        """The topics with messages whose publishers' offered QoS is still
+        unknown (after close: recorded with empty offered_qos_profiles)."""
+        return [t.name for t in self._topics.values() if not t.qos and self.written[t.name] > 0]
+
     def _ask_qos(self, t: _Topic) -> None:
         t.asked += 1
         t.qos = tuple(self.qos_of(t.name)) if self.qos_of is not None else ()

@@ -384,6 +384,31 @@ def test_a_graph_that_lags_the_whole_run_is_asked_again_from_the_loop(tmp_path):
     by_name = {t['topic_metadata']['name']: t['topic_metadata']['offered_qos_profiles']
                for t in meta['rosbag2_bagfile_information']['topics_with_message_count']}
     assert len(by_name['/a']) == 1 and by_name['/quiet'] == []
+    assert w.topics_without_qos() == []          # /quiet had no message: nothing unknown
+
+
+def test_a_topic_never_on_the_graph_is_listed_as_qos_unknown(tmp_path):
+    """A topic whose publishers the graph never listed while the recorder
+    asked: every message is written, its offered_qos_profiles are empty, and
+    topics_without_qos names it (the recorder warns and puts it in its stats)."""
+    w = BagWriter(tmp_path / 'b', 'mcap', qos_of=lambda topic: [_RELIABLE_QOS] if topic == '/a' else [])
+    for name in ('/a', '/b'):
+        w.add_topic(name, 'std_msgs/msg/Float64MultiArray')
+    ts = typestore()
+    raw = ts.serialize_cdr(ts.types['std_msgs/msg/Float64MultiArray'](
+        ts.types['std_msgs/msg/MultiArrayLayout']([], 0), np.zeros(3)),
+        'std_msgs/msg/Float64MultiArray')
+    for k in range(3):
+        w.write('/a', k * 1_000_000, raw)
+        w.write('/b', k * 1_000_000, raw)
+    assert w.topics_without_qos() == ['/b']
+    w.close()
+    assert w.topics_without_qos() == ['/b']
+    meta = yaml.safe_load((tmp_path / 'b' / 'metadata.yaml').read_text())
+    by_name = {t['topic_metadata']['name']: t for t in
+               meta['rosbag2_bagfile_information']['topics_with_message_count']}
+    assert by_name['/b']['topic_metadata']['offered_qos_profiles'] == []
+    assert by_name['/b']['message_count'] == 3 and by_name['/a']['message_count'] == 3
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])

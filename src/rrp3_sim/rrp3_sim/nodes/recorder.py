@@ -264,11 +264,19 @@ class RecorderNode:
                 'late': dict(self.bag.late),
                 'failed': dict(self.failed), 'after_stop': dict(self.after_stop),
                 'max_lag_s': self.max_lag_ns * 1e-9,
+                'qos_unknown': self.bag.topics_without_qos(),
                 'lost': sum(self.failed.values())}
 
     def close(self) -> None:
         self.bag.close()
         st = self.stats()
+        if st['qos_unknown']:
+            # Every message is in the bag; only the metadata lacks the QoS.
+            self.log.warning(
+                f'offered QoS unknown for {", ".join(st["qos_unknown"])}: their publishers were '
+                'never on the graph while the recorder asked (the graph can lag behind the '
+                'messages on a busy machine, and a short run be over first); recorded with '
+                'empty offered_qos_profiles (ros2 bag play then uses its default QoS for them)')
         f = self.params.settings['stats_file']
         if f:
             Path(f).write_text(json.dumps(st, indent=2))

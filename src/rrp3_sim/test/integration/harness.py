@@ -127,6 +127,28 @@ class Probe(BackgroundNode):
         raise AssertionError(f'timed out after {timeout} s waiting for {what}')
 
 
+def call_service(client, request, timeout: float = 30.0, attempt_s: float = 5.0):
+    """The response to request on client (whose node the probe spins), asked
+    again every attempt_s until one answer arrives or timeout passes. Why
+    again: the server's response writer can still be unmatched with the
+    client's response reader when the first request arrives (rmw_fastrtps
+    then drops that response; wait_for_service only says the request side
+    matched), which a loaded machine makes likely. Only for idempotent
+    requests (parameter get/set)."""
+    end = time.monotonic() + timeout
+    futures = []
+    while time.monotonic() < end:
+        futures.append(client.call_async(request))
+        retry = min(end, time.monotonic() + attempt_s)
+        while time.monotonic() < retry:
+            done = next((f for f in futures if f.done()), None)
+            if done is not None:
+                return done.result()
+            time.sleep(0.01)
+    raise AssertionError(f'no answer from {client.srv_name} within {timeout} s '
+                         f'({len(futures)} requests)')
+
+
 def stamp_s(msg) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 

@@ -12,7 +12,7 @@ from rrp3_description import interfaces as itf
 from rrp3_description import load_robot
 from rrp3_msgs.msg import ControllerState
 
-from harness import CONTROLLER_LISTENERS, SIMULATOR_LISTENERS, stamp_s
+from harness import CONTROLLER_LISTENERS, SIMULATOR_LISTENERS, call_service, stamp_s
 
 ROBOT = load_robot()
 
@@ -156,11 +156,15 @@ def test_realtime_watchdog_and_bad_commands_keep_the_state_finite(ros):
     for prev, m in zip(msgs[-200:-1], msgs[-199:]):
         expected = ROBOT.gravity(np.array(prev.position)) - np.array([2.0, 20.0, 0.5]) * np.array(prev.velocity)
         np.testing.assert_allclose(m.effort, expected, atol=1e-9)
-    # A valid command is then applied.
+    # A valid command is then applied: some state after it carries it as its
+    # effort (any, not the newest: the watchdog takes over again 50 ms after
+    # the last command, and the probe may hear the states late).
+    n_valid = len(box)
     for _ in range(50):
         pub.publish(Float64MultiArray(data=[0.0, 1.5, 0.25]))
         time.sleep(0.002)
-    probe.wait_for(lambda: list(box[-1].effort) == [0.0, 1.5, 0.25], 5, 'the valid command applied')
+    probe.wait_for(lambda: any(list(m.effort) == [0.0, 1.5, 0.25] for m in box[n_valid:]), 10,
+                   'the valid command applied')
     out = sim.output()
     assert 'rejected command' in out and 'non-finite' in out
     assert 'no valid command' in out
@@ -248,11 +252,8 @@ def test_bad_parameters_are_refused_with_the_reason(ros):
             pv = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
         else:
             pv = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
-        fut = client.call_async(SetParameters.Request(parameters=[Parameter(name=name, value=pv)]))
-        end = time.monotonic() + 10
-        while not fut.done() and time.monotonic() < end:
-            time.sleep(0.01)
-        return fut.result().results[0]
+        return call_service(client, SetParameters.Request(
+            parameters=[Parameter(name=name, value=pv)])).results[0]
     # validated although the wall is off
     r = set_param('wall.stiffness', -5.0)
     assert not r.successful and 'wall.stiffness must be finite and >= 0' in r.reason
@@ -265,10 +266,6 @@ def test_bad_parameters_are_refused_with_the_reason(ros):
     from rcl_interfaces.srv import GetParameters
     get = probe.node.create_client(GetParameters, '/simulator/get_parameters')
     assert get.wait_for_service(timeout_sec=20)
-    fut = get.call_async(GetParameters.Request(names=['wall.stiffness']))
-    end = time.monotonic() + 10
-    while not fut.done() and time.monotonic() < end:
-        time.sleep(0.01)
-    (value,) = fut.result().values
+    (value,) = call_service(get, GetParameters.Request(names=['wall.stiffness'])).values
     assert (value.type, value.double_value) == (ParameterType.PARAMETER_DOUBLE, 3000.0)
     assert sim.alive(), sim.output()

@@ -25,7 +25,7 @@ from rrp3_description import interfaces as itf
 from rrp3_description import load_robot
 from rrp3_msgs.msg import ControllerState
 
-from harness import CONTROLLER_LISTENERS, SIMULATOR_LISTENERS, stamp_s
+from harness import CONTROLLER_LISTENERS, SIMULATOR_LISTENERS, call_service, stamp_s
 
 ROBOT = load_robot()
 STATE = '/controller/state'
@@ -93,12 +93,7 @@ def set_parameter(probe, name, value):
     assert client.wait_for_service(timeout_sec=20)
     req = SetParameters.Request(parameters=[Parameter(name=name, value=ParameterValue(
         type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=list(value)))])
-    fut = client.call_async(req)
-    end = time.monotonic() + 10
-    while not fut.done() and time.monotonic() < end:
-        time.sleep(0.01)
-    assert fut.done(), 'no answer from /controller/set_parameters'
-    return fut.result().results[0]
+    return call_service(client, req).results[0]
 
 
 # ---------------------------------------------------------------- motion laws
@@ -132,7 +127,12 @@ def test_operational_pd_gravity_reaches_a_reachable_target(ros):
     ROBOT.ik(second)
     r = set_parameter(probe, 'x_desired', second.tolist())
     assert r.successful, r.reason
-    t_set = stamp_s(states[-1])
+    # From the first state that carries the new target (the probe may lag
+    # behind the controller, so not from the newest state it has heard).
+    probe.wait_for(lambda: any(np.allclose(st.reference, second) for st in states), 30,
+                   'a state with the new target')
+    with probe.lock:
+        t_set = next(stamp_s(st) for st in states if np.allclose(st.reference, second))
     wait_sim_time(probe, states, t_set + 2.0, 30)
     late = window(probe, states, t_set + 1.5)
     np.testing.assert_allclose(arr(late, 'reference'), np.tile(second, (len(late), 1)))

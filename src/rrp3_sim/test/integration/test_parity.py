@@ -136,6 +136,19 @@ def test_fast_bag_equals_ros_bag_for_every_shipped_scenario(tmp_path):
                             f'{ {t: len(v) for t, v in ros.items()} }, expected {steps + 1} each')
         meta = [yaml.safe_load((out / side / 'bag' / 'metadata.yaml').read_text())
                 for side in ('ros', 'fast')]
+        # A topic the ROS recorder could not learn the offered QoS of (the
+        # graph lagged behind a short run; it warns and lists it): its QoS is
+        # not compared, the rest of the metadata and every message are.
+        unknown = json.loads((out / 'ros' / 'recorder_stats.json').read_text())['qos_unknown']
+        if unknown:
+            log = (out / 'ros' / 'logs' / 'recorder.log').read_text()
+            if 'offered QoS unknown for ' + ', '.join(unknown) not in log:
+                problems.append(f'{s.stem}: QoS unknown for {unknown} without the warning')
+            print(f'{s.stem}: the ROS recorder did not learn the offered QoS of {unknown}')
+            for side in meta:
+                for t in side['rosbag2_bagfile_information']['topics_with_message_count']:
+                    if t['topic_metadata']['name'] in unknown:
+                        t['topic_metadata']['offered_qos_profiles'] = None
         if meta[0] != meta[1]:
             problems.append(f'{s.stem}: metadata.yaml differs: {meta[0]} (ROS) vs {meta[1]} (fast)')
         if set(ros) != set(ours):
