@@ -27,8 +27,14 @@ class BackgroundNode:
         self._thread.start()
 
     def _spin(self) -> None:
+        # ControlSpin (README, "Interfaces"): messages taken straight to their
+        # callbacks. With the executor's spin_once (~0.5 ms per message) a
+        # probe hearing four topics of a ~1 kHz lockstep run on a loaded
+        # machine fell further behind the longer the run went.
+        from rrp3_controllers.ros_params import ControlSpin
+        spin = ControlSpin(self.node, self.executor)
         while not self._stop and self.ctx.ok():
-            self.executor.spin_once(timeout_sec=0.05)
+            spin.spin_once(0.05)
 
     def close(self) -> None:
         self._stop = True

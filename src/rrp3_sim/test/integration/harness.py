@@ -96,7 +96,10 @@ class Probe(BackgroundNode):
         super().__init__('test_probe', domain_id)
         self.msgs: dict[str, list] = {}
 
-    def listen(self, topic: str, msg_type, depth: int = 1000) -> list:
+    def listen(self, topic: str, msg_type, depth: int = itf.PUBLISHER_DEPTH) -> list:
+        """Every message on topic, in order, into the returned list. The
+        default depth is the publishers' history (10,000): a probe that falls
+        behind a lockstep run (~1,000 steps/s) by less than that loses nothing."""
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         box = self.msgs.setdefault(topic, [])
 
@@ -116,6 +119,24 @@ class Probe(BackgroundNode):
         """A node's expected_subscribers: listeners (topic -> count) plus this
         probe on each topic it listens to."""
         return [f'{t}={n + (t in self.msgs)}' for t, n in listeners.items()]
+
+    def wait_for_message(self, box: list, predicate, timeout: float, what: str, start: int = 0):
+        """The first message of box (from index start on) for which predicate
+        holds, waiting timeout s at most. Each message is looked at once: a
+        scan of the whole list at each poll would hold the lock (and the
+        GIL) longer and longer, and starve the callbacks that fill it."""
+        end = time.monotonic() + timeout
+        i = start
+        while True:
+            with self.lock:
+                n = len(box)
+                for k in range(i, n):
+                    if predicate(box[k]):
+                        return box[k]
+            i = n
+            if time.monotonic() >= end:
+                raise AssertionError(f'timed out after {timeout} s waiting for {what}')
+            time.sleep(0.01)
 
     def wait_for(self, predicate, timeout: float, what: str) -> None:
         end = time.monotonic() + timeout

@@ -74,7 +74,7 @@ def test_inverse_dynamics_tracks_a_quintic_in_lockstep(ros):
 
 def _lockstep_run(ros, n):
     probe = ros.probe()
-    box = probe.listen(itf.JOINT_STATES, JointState, depth=5000)
+    box = probe.listen(itf.JOINT_STATES, JointState)
     # The controller and this probe: the probe hears state 0.
     sim = ros.start('simulator', 'simulator', params={
         'mode': 'lockstep', 'initial_positions': [0.2, -0.1, 0.3],
@@ -163,8 +163,8 @@ def test_realtime_watchdog_and_bad_commands_keep_the_state_finite(ros):
     for _ in range(50):
         pub.publish(Float64MultiArray(data=[0.0, 1.5, 0.25]))
         time.sleep(0.002)
-    probe.wait_for(lambda: any(list(m.effort) == [0.0, 1.5, 0.25] for m in box[n_valid:]), 10,
-                   'the valid command applied')
+    probe.wait_for_message(box, lambda m: list(m.effort) == [0.0, 1.5, 0.25], 10,
+                           'the valid command applied', start=n_valid)
     out = sim.output()
     assert 'rejected command' in out and 'non-finite' in out
     assert 'no valid command' in out

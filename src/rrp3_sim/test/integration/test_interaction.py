@@ -129,10 +129,9 @@ def test_operational_pd_gravity_reaches_a_reachable_target(ros):
     assert r.successful, r.reason
     # From the first state that carries the new target (the probe may lag
     # behind the controller, so not from the newest state it has heard).
-    probe.wait_for(lambda: any(np.allclose(st.reference, second) for st in states), 30,
-                   'a state with the new target')
-    with probe.lock:
-        t_set = next(stamp_s(st) for st in states if np.allclose(st.reference, second))
+    first = probe.wait_for_message(states, lambda st: np.allclose(st.reference, second), 60,
+                                   'a state with the new target')
+    t_set = stamp_s(first)
     wait_sim_time(probe, states, t_set + 2.0, 30)
     late = window(probe, states, t_set + 1.5)
     np.testing.assert_allclose(arr(late, 'reference'), np.tile(second, (len(late), 1)))
