@@ -138,6 +138,46 @@ def dump_yaml(doc) -> str:
     return yaml.dump(doc, Dumper=_YAML_DUMPER, sort_keys=False)
 
 
+def _one_line_strings(doc) -> bool:
+    """No string in doc (keys and values, nested) holds a line break."""
+    if isinstance(doc, str):
+        return '\n' not in doc and '\r' not in doc
+    if isinstance(doc, dict):
+        return all(_one_line_strings(k) and _one_line_strings(v) for k, v in doc.items())
+    if isinstance(doc, (list, tuple)):
+        return all(map(_one_line_strings, doc))
+    return True
+
+
+def _unfoldable(line: str) -> bool:
+    """A line the emitter could not have folded at any width: its key and
+    its value are plain scalars without a space (a plain or quoted scalar is
+    folded only at a space; a double-quoted one anywhere)."""
+    s = line.lstrip(' ')
+    while s.startswith('- '):
+        s = s[2:]
+    key, sep, value = s.partition(': ')
+    parts = (key, value) if sep else (key,)
+    return all(p and ' ' not in p and '\t' not in p and p[0] not in '\'"' for p in parts)
+
+
+def dump_yaml_under(key: str, doc: dict, text: Optional[str] = None) -> str:
+    """dump_yaml({key: doc}), from text = dump_yaml(doc) when that is given:
+    the same block, each line indented by two (what the emitter does one
+    level down), while no string spans lines and every line either stays
+    within the emitter's width (80) when indented or could not be folded at
+    all; otherwise dumped again. One dump instead of two for a bag's
+    metadata (the MCAP record and metadata.yaml)."""
+    if (text is not None and isinstance(doc, dict) and doc and isinstance(key, str)
+            and key and key.isidentifier()):
+        lines = text.splitlines()
+        if (lines and text.endswith('\n') and not text.startswith(' ')
+                and all(0 < len(x) and (len(x) <= 78 or _unfoldable(x)) for x in lines)
+                and _one_line_strings(doc)):
+            return f'{key}:\n' + ''.join(f'  {x}\n' for x in lines)
+    return dump_yaml({key: doc})
+
+
 _QOS_YAML: dict = {}
 
 
@@ -201,14 +241,31 @@ def _direct_writer(w):
 
     class Index(MessageIndex):
         """A MessageIndex written in two packs (MessageIndex.write's bytes,
-        without two struct.pack calls and writes per message)."""
+        without two struct.pack calls and writes per message). many() adds
+        its (log time, offset) pairs as arrays (``blocks``), direct() as
+        tuples (``records``); a block takes the tuples before it, so blocks
+        then records are the pairs in order."""
+
+        def add_block(self, pairs: np.ndarray) -> None:
+            if self.records:
+                self.blocks.append(np.array(self.records, dtype='<u8').reshape(-1, 2))
+                self.records = []
+            self.blocks.append(pairs)
 
         def write(self, stream) -> None:
+            blocks = getattr(self, 'blocks', None) or []
             recs = self.records
-            stream.write(index_head(index_opcode, 6 + 16 * len(recs), self.channel_id,
-                                    16 * len(recs)))
             if recs:
-                stream.write(np.array(recs, dtype='<u8').tobytes())    # (log time, offset) pairs
+                blocks = blocks + [np.array(recs, dtype='<u8').reshape(-1, 2)]
+            n = sum(len(b) for b in blocks)
+            stream.write(index_head(index_opcode, 6 + 16 * n, self.channel_id, 16 * n))
+            if n:                                       # (log time, offset) pairs
+                stream.write(np.concatenate(blocks).astype('<u8', copy=False).tobytes())
+
+    def new_index(channel: int) -> 'Index':
+        index = Index(channel_id=channel, records=[])
+        index.blocks = []
+        return index
 
     def direct(channel: int, seq: int, t_ns: int, raw: bytes) -> None:
         if stats.message_count == 0:
@@ -228,7 +285,7 @@ def _direct_writer(w):
             c.message_end_time = t_ns
         index = c.message_indices.get(channel)
         if index is None:
-            index = c.message_indices[channel] = Index(channel_id=channel, records=[])
+            index = c.message_indices[channel] = new_index(channel)
         buf = c.record_writer._buffer
         index.records.append((t_ns, buf.tell()))
         c.num_messages += 1
@@ -282,10 +339,13 @@ def _direct_writer(w):
             for cid in ids[np.argsort(first)].tolist():     # in order of first appearance
                 index = indices.get(cid)
                 if index is None:
-                    index = indices[cid] = Index(channel_id=cid, records=[])
+                    index = indices[cid] = new_index(cid)
                 mask = chs == cid
-                index.records.extend(zip(ts[mask].tolist(), starts[mask].tolist()))
-                counts[cid] += int(mask.sum())
+                pairs = np.empty((int(mask.sum()), 2), dtype='<u8')
+                pairs[:, 0] = ts[mask]
+                pairs[:, 1] = starts[mask]
+                index.add_block(pairs)
+                counts[cid] += len(pairs)
             lo, hi = int(ts.min()), int(ts.max())
             if stats.message_count == 0 or lo < stats.message_start_time:
                 stats.message_start_time = lo
@@ -340,8 +400,9 @@ class _Mcap:
             for k in range(len(raws)):
                 self.write(channels[k], seq0 + 1 + k, times[k], raws[k])
 
-    def close(self, metadata: dict) -> None:
-        self._w.add_metadata('rosbag2', {'serialized_metadata': dump_yaml(metadata)})
+    def close(self, metadata: dict, text: str) -> None:
+        """text: dump_yaml(metadata)."""
+        self._w.add_metadata('rosbag2', {'serialized_metadata': text})
         self._w.finish()
         self._f.close()
 
@@ -365,15 +426,16 @@ class _Sqlite3:
         for k in range(len(raws)):
             self.write(channels[k], seq0 + 1 + k, times[k], raws[k])
 
-    def close(self, metadata: dict) -> None:
+    def close(self, metadata: dict, text: str) -> None:
+        """text: dump_yaml(metadata)."""
         self._w.close()
         # rosbags writes ros_distro 'rosbags' into three places; rosbag2 Jazzy writes 'jazzy'.
-        (self._bag_dir / 'metadata.yaml').write_text(dump_yaml(
-            {'rosbag2_bagfile_information': metadata}))
+        (self._bag_dir / 'metadata.yaml').write_text(dump_yaml_under(
+            'rosbag2_bagfile_information', metadata, text))
         (db,) = self._bag_dir.glob('*.db3')
         with sqlite3.connect(db) as con:
             con.execute('UPDATE schema SET ros_distro = ?', (ROS_DISTRO,))
-            con.execute('UPDATE metadata SET metadata = ?', (dump_yaml(metadata),))
+            con.execute('UPDATE metadata SET metadata = ?', (text,))
         con.close()
 
 
@@ -627,10 +689,11 @@ class BagWriter:
             if t.channel is None:        # never written: listed all the same, as rosbag2 does
                 self._open_channel(t)
         meta = self.metadata()
-        self._store.close(meta)
+        text = dump_yaml(meta)
+        self._store.close(meta, text)
         if self.storage == 'mcap':
-            (self.path / 'metadata.yaml').write_text(dump_yaml(
-                {'rosbag2_bagfile_information': meta}))
+            (self.path / 'metadata.yaml').write_text(dump_yaml_under(
+                'rosbag2_bagfile_information', meta, text))
         self._store = None
 
 

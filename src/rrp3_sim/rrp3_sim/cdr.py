@@ -112,6 +112,5 @@ class Layout:
             rec[k] = np.frombuffer(c, dtype=dt.fields[k][0])[0] if isinstance(c, bytes) else c
         for k, col in columns.items():
             rec[k] = col
-        raw = rec.tobytes()
-        size = dt.itemsize
-        return [raw[i * size:(i + 1) * size] for i in range(n)]
+        # One bytes object per record: a void view's tolist() (no slicing per message).
+        return np.frombuffer(rec.tobytes(), dtype=f'V{dt.itemsize}').tolist() if n else []

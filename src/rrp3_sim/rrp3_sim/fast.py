@@ -26,6 +26,7 @@ from __future__ import annotations
 import array
 import itertools
 import json
+import operator
 import time
 from pathlib import Path
 from typing import Callable, NamedTuple, Optional
@@ -119,9 +120,14 @@ def simulate(scenario: Scenario, say: Callable[[str], None] = _say_nothing) -> L
 
 
 # ------------------------------------------------------------------ the bag
+_SEC, _NSEC = operator.attrgetter('sec'), operator.attrgetter('nanosec')
+
+
 def _stamps(items) -> tuple:
-    st = np.array([(s.sec, s.nanosec) for s in items], dtype=np.int64).reshape(-1, 2)
-    return st[:, 0], st[:, 1]
+    """(sec, nanosec) of each item as two int64 arrays."""
+    n = len(items)
+    return (np.fromiter(map(_SEC, items), dtype=np.int64, count=n),
+            np.fromiter(map(_NSEC, items), dtype=np.int64, count=n))
 
 
 def _rows(col: list) -> np.ndarray:
@@ -133,13 +139,14 @@ def _rows(col: list) -> np.ndarray:
                        count=len(col) * width).reshape(len(col), width)
 
 
-def _encoded(run: Lockstep, topic: str) -> list:
+def _encoded(run: Lockstep, topic: str, stamps: Optional[tuple] = None) -> list:
     """The CDR messages of one topic, in step order (answered steps only for
-    the controller's topics), as the nodes serialise them."""
+    the controller's topics), as the nodes serialise them. ``stamps``:
+    _stamps(run.states), when the caller has it already."""
     states = run.states
     if topic in ANSWER_TOPICS:
         return _answer_messages(topic, [a for a in run.answers if a is not None])
-    sec, nsec = _stamps(states)
+    sec, nsec = _stamps(states) if stamps is None else stamps
     if topic == itf.JOINT_STATES:
         lay = (Layout().header('').strings('name', run.joint_names)
                .float64_sequence('position', 3).float64_sequence('velocity', 3)
@@ -239,7 +246,8 @@ def record_bag(path: Path, run: Lockstep, topics, recorder: Optional[dict] = Non
     rec = build({**load_parameter_defaults('rrp3_sim', 'recorder.yaml'), **(recorder or {}),
                  'bag': str(path), 'topics': list(topics)})
     order = rec['topics']                    # the recorder's topics, in its order
-    raws = {t: _encoded(run, t) for t in order}
+    stamps = _stamps(run.states)
+    raws = {t: _encoded(run, t, stamps) for t in order}
     state_topics = [t for t in order if t not in ANSWER_TOPICS]
     answer_topics = [t for t in order if t in ANSWER_TOPICS]
     qos = [discovered_qos()]

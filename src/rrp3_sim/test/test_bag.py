@@ -408,3 +408,38 @@ def test_yaml_written_with_libyaml_is_what_pyyaml_writes(tmp_path, storage):
         assert len(texts) == 4
     for text in texts:
         assert text == yaml.safe_dump(yaml.safe_load(text), sort_keys=False)
+
+
+@pytest.mark.parametrize('doc', [
+    {'a': 'x ' * 50},                                       # folded at the width
+    {'a': [1, 2, {'b': 'c'}], 'c': {}, 'd': '', 'e': None, 'f': 1.5, 'g': True},
+    {'h': 'a\nb', 'i': ['x y' * 30]},                       # a string over lines
+    {'k': 'y' * 90, 'l': ['z' * 100, 'a b ' * 30], 'm': {'n': 'q' * 85 + ' r'}},
+    {'k': "'" + 'y' * 90}, {'k' * 90: 'v', 'l': ['w' * 90, {'x' * 80: 'y' * 80}]},
+    {'a': 'é ü' * 40, 'b': '\x01 odd'}, {'x': {'y': {'z': ['a b c ' * 13 + 'd']}}},
+])
+def test_dump_yaml_under_is_the_dump_one_level_down(doc):
+    """The bag's metadata is dumped once: metadata.yaml's text (the same mapping
+    under rosbag2_bagfile_information) is derived from it, or dumped again
+    when the derivation could differ (folding at the width, strings over lines)."""
+    from rrp3_sim.bag import dump_yaml, dump_yaml_under
+    key = 'rosbag2_bagfile_information'
+    assert dump_yaml_under(key, doc, dump_yaml(doc)) == dump_yaml({key: doc})
+    assert dump_yaml_under(key, doc) == dump_yaml({key: doc})
+
+
+def test_dump_yaml_under_takes_the_shortcut_for_a_bag(tmp_path):
+    """A real bag's metadata (QoS profiles, the long type hashes) is derived, not dumped twice."""
+    import rrp3_sim.bag as bag
+    ts = typestore()
+    w = BagWriter(tmp_path / 'b', qos_of=lambda t: [_RELIABLE_QOS])
+    w.add_topic('/joint_states', 'sensor_msgs/msg/JointState')
+    w.write('/joint_states', 0, ts.serialize_cdr(_joint_state(ts, 0), 'sensor_msgs/msg/JointState'))
+    w._flush(None)
+    meta = w.metadata()
+    text = bag.dump_yaml(meta)
+    lines = text.splitlines()
+    assert bag._one_line_strings(meta) and all(len(x) <= 78 or bag._unfoldable(x) for x in lines)
+    assert bag.dump_yaml_under('rosbag2_bagfile_information', meta, text) == \
+        bag.dump_yaml({'rosbag2_bagfile_information': meta})
+    w.close()
