@@ -498,6 +498,86 @@ static PyObject *tuple_of(const double *v, Py_ssize_t n)
     }}
     return t;
 }}
+
+/* tape(code, consts, messages, *groups): a traced kernel of any model as a
+ * program (codegen.tape_kernel): the straight-line code's nodes in order,
+ * one operation each on slots [inputs | constants | nodes]. code (int32):
+ * n_groups, their sizes, n_slots, n_instructions, n_outputs, then
+ * (op, dst, a, b) per instruction, then the outputs' slots; consts: the
+ * constants' doubles; messages: the groups' names, then the guards' texts. The operations, operands and order are the generated
+ * Python's, so the results are its results bit for bit. */
+enum {{ T_ADD = 1, T_SUB, T_MUL, T_DIV, T_NEG, T_COS, T_SIN, T_SIGN, T_RELU, T_GUARD }};
+
+static PyObject *k_tape(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{{
+    if (nargs < 3 || !PyBytes_Check(args[0]) || !PyBytes_Check(args[1]) || !PyTuple_Check(args[2])) {{
+        PyErr_SetString(PyExc_TypeError, "tape(code, consts, messages, *groups)");
+        return NULL;
+    }}
+    const int *code = (const int *)PyBytes_AS_STRING(args[0]);
+    const Py_ssize_t n_code = PyBytes_GET_SIZE(args[0]) / (Py_ssize_t)sizeof(int);
+    const Py_ssize_t n_consts = PyBytes_GET_SIZE(args[1]) / (Py_ssize_t)sizeof(double);
+    if (n_code < 1 || n_code < 4 + code[0]) {{ PyErr_SetString(PyExc_ValueError, "tape: bad code"); return NULL; }}
+    const int n_groups = code[0];
+    if (nargs - 3 != n_groups || PyTuple_GET_SIZE(args[2]) < n_groups) {{
+        PyErr_Format(PyExc_TypeError, "kernel takes %d arguments", n_groups);
+        return NULL;
+    }}
+    const int *sizes = code + 1;
+    Py_ssize_t n_in = 0;
+    for (int g = 0; g < n_groups; g++) n_in += sizes[g];
+    const int n_slots = code[1 + n_groups], n_instr = code[2 + n_groups], n_out = code[3 + n_groups];
+    const int *ins = code + 4 + n_groups, *outs = ins + 4 * (Py_ssize_t)n_instr;
+    if (n_slots < n_in + n_consts || n_code != 4 + n_groups + 4 * (Py_ssize_t)n_instr + n_out) {{
+        PyErr_SetString(PyExc_ValueError, "tape: bad code");
+        return NULL;
+    }}
+    double local[4096];
+    double *s = n_slots <= 4096 ? local : PyMem_Malloc(sizeof(double) * (size_t)n_slots);
+    if (s == NULL) return PyErr_NoMemory();
+    PyObject *result = NULL;
+    Py_ssize_t at = 0;
+    for (int g = 0; g < n_groups; g++) {{
+        const char *name = PyUnicode_AsUTF8(PyTuple_GET_ITEM(args[2], g));
+        if (name == NULL || read_group(args[3 + g], s + at, sizes[g], name) < 0) goto done;
+        at += sizes[g];
+    }}
+    memcpy(s + n_in, PyBytes_AS_STRING(args[1]), sizeof(double) * (size_t)n_consts);
+    for (int k = 0; k < n_instr; k++) {{
+        const int *i = ins + 4 * (Py_ssize_t)k;
+        double *d = s + i[1];
+        const double a = s[i[2]], b = s[i[3]];
+        switch (i[0]) {{
+        case T_ADD: *d = a + b; break;
+        case T_SUB: *d = a - b; break;
+        case T_MUL: *d = a * b; break;
+        case T_DIV: *d = a / b; break;
+        case T_NEG: *d = -a; break;
+        case T_COS: *d = cos(a); break;
+        case T_SIN: *d = sin(a); break;
+        case T_SIGN: *d = sign(a); break;
+        case T_RELU: *d = relu(a); break;
+        case T_GUARD:
+            if (a <= 0.0) {{
+                PyObject *msg = PyTuple_GET_ITEM(args[2], i[3]);
+                PyErr_SetObject(PyExc_ValueError, msg);
+                goto done;
+            }}
+            break;
+        default: PyErr_SetString(PyExc_ValueError, "tape: bad operation"); goto done;
+        }}
+    }}
+    result = PyTuple_New(n_out);
+    if (result == NULL) goto done;
+    for (int k = 0; k < n_out; k++) {{
+        PyObject *x = PyFloat_FromDouble(s[outs[k]]);
+        if (x == NULL) {{ Py_CLEAR(result); goto done; }}
+        PyTuple_SET_ITEM(result, k, x);
+    }}
+done:
+    if (s != local) PyMem_Free(s);
+    return result;
+}}
 """
 
 
@@ -533,6 +613,7 @@ def c_module(model, source: str) -> str:
             methods.append(f'    {{"{t.name}", (PyCFunction)(void (*)(void))k_{t.name}, '
                            f'METH_FASTCALL, NULL}},')
             sources.append((t.name, emit(t)))
+    methods.append('    {"tape", (PyCFunction)(void (*)(void))k_tape, METH_FASTCALL, NULL},')
     parts.append("static PyMethodDef methods[] = {\n" + "\n".join(methods)
                  + "\n    {NULL, NULL, 0, NULL}\n};\n")
     parts.append('static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_ckernels", '
@@ -560,6 +641,73 @@ def c_twin(name: str, source: str) -> Callable[..., tuple] | None:
     if _ckernels.SOURCES.get(name) != source:
         return None
     return getattr(_ckernels, name)
+
+
+#: The tape's operations (k_tape in _C_HEAD).
+_TAPE_OPS = {"add": 1, "sub": 2, "mul": 3, "div": 4, "neg": 5, "cos": 6, "sin": 7, "sign": 8,
+             "relu": 9}
+_TAPE_GUARD = 10
+
+
+def tape_program(t: Traced) -> tuple[bytes, bytes, tuple]:
+    """(code, consts, messages) of kernel t for _ckernels.tape: the nodes the
+    outputs reach, in creation order, one operation each (see k_tape), each
+    guard checked right after its node, as emit places it."""
+    import array
+    nodes = [n for n in t.reachable() if n.op != "var"]
+    sizes = [len(syms) for _, syms in t.groups]
+    n_in = sum(sizes)
+    consts: dict[str, int] = {}
+    values: list[float] = []
+    for v in [a for n in nodes for a in n.args] + list(t.outputs):
+        if not _is_sym(v):
+            v = float(v)
+            _literal(v)                            # refuses a non-finite constant, as emit does
+            if v.hex() not in consts:              # hex keeps 0.0 and -0.0 apart
+                consts[v.hex()] = n_in + len(values)
+                values.append(v)
+    slot: dict[int, int] = {}
+    at = 0
+    for _, syms in t.groups:
+        for sym in syms:
+            slot[sym.index] = at
+            at += 1
+    first = n_in + len(values)
+    for k, n in enumerate(nodes):
+        slot[n.index] = first + k
+
+    def operand(v: Value) -> int:
+        return slot[v.index] if _is_sym(v) else consts[float(v).hex()]
+
+    # A guard on an input is not checked by the emitted code (emit names no
+    # input); nor here.
+    guards = {g.index: msg for g, msg in t.graph.guards}
+    messages: list[str] = [g for g, _ in t.groups]
+    ins: list[int] = []
+    for n in nodes:
+        a = operand(n.args[0])
+        b = operand(n.args[1]) if n.op in _BINARY else a
+        ins += [_TAPE_OPS[n.op], slot[n.index], a, b]
+        if n.index in guards:
+            messages.append(guards[n.index])
+            ins += [_TAPE_GUARD, slot[n.index], slot[n.index], len(messages) - 1]
+    outs = [operand(v) for v in t.outputs]
+    code = [len(sizes), *sizes, first + len(nodes), len(ins) // 4, len(outs), *ins, *outs]
+    return array.array("i", code).tobytes(), array.array("d", values).tobytes(), tuple(messages)
+
+
+def tape_kernel(t: Traced) -> Callable[..., tuple] | None:
+    """Kernel t (one state) run by the C extension's tape interpreter: for a
+    model without C twins (another robot, a payload), the generated Python's
+    operations in C, its results bit for bit (tested); None without the extension."""
+    import functools
+    try:
+        from ._ckernels import tape
+    except ImportError:
+        return None
+    fn = functools.partial(tape, *tape_program(t))
+    fn.source = emit(t)
+    return fn
 
 
 def compile_kernel(t: Traced, vector: bool = False) -> Callable[..., tuple]:

@@ -338,14 +338,16 @@ def specialised(m: Model, name: str, wrench: int | None = None, vector: bool = F
     """The generated kernel ``name`` for model m: ``fn(*groups) -> tuple`` of output components.
 
     One state: its compiled C twin (rrp3_description._ckernels) when that was
-    generated from this same model, else the generated Python (the results
-    are the same bit for bit). Cached per (model, kernel, wrench, variant):
+    generated from this same model, else the same operations run by the C
+    extension's tape interpreter (codegen.tape_kernel: another robot, a
+    payload), else (no extension) the generated Python; the results are the
+    same bit for bit. Cached per (model, kernel, wrench, variant):
     robots with equal models share it.
     """
-    from .codegen import c_twin, compile_kernel, emit
+    from .codegen import c_twin, compile_kernel, emit, tape_kernel
     t = trace_kernel(m, name, wrench)
     if not vector:
-        fast = c_twin(t.name, emit(t))
+        fast = c_twin(t.name, emit(t)) or tape_kernel(t)
         if fast is not None:
             return fast
     return compile_kernel(t, vector)

@@ -319,9 +319,73 @@ def test_c_twins_are_the_python_kernels_bit_for_bit(robot, rng):
         _ckernels.gravity([0.0, 1.0])
 
 
-def test_another_model_runs_its_python_kernels(motor_robot):
-    """A robot other than the packaged one has no C twin: the generated Python runs."""
-    assert hasattr(motor_robot.kernel("forward_dynamics"), "source")
+def test_another_model_runs_its_kernels_on_the_tape(motor_robot):
+    """A robot other than the packaged one has no C twin: its generated code
+    runs on the C extension's tape interpreter (the Python source kept)."""
+    import functools
+
+    from rrp3_description import _ckernels
+    fn = motor_robot.kernel("forward_dynamics")
+    assert isinstance(fn, functools.partial) and fn.func is _ckernels.tape
+    assert fn.source == emit(trace_kernel(motor_robot.model, "forward_dynamics"))
+
+
+@pytest.mark.parametrize("arm", ["motor_robot", "generic_robot", "generic_robot_nomotors", "payload"])
+def test_tape_kernels_are_the_python_kernels_bit_for_bit(request, arm, rng):
+    """Every one-state kernel of a model without C twins (the fixture arms, the
+    packaged robot with a payload) on the tape equals its generated Python
+    bit for bit, for random inputs in and far out of range (inf and NaN
+    included), and raises as the Python does for a failed guard."""
+    from rrp3_description.codegen import tape_kernel
+    if arm == "payload":
+        from rrp3_controllers.validation import robot_model
+        robot = robot_model("", 1.0)
+    else:
+        robot = request.getfixturevalue(arm)
+    n_kernels = 0
+    for name, w in VARIANTS:
+        try:
+            t = trace_kernel(robot.model, name, w)
+        except RobotDescriptionError:
+            continue
+        py, tape = compile_kernel(t), tape_kernel(t)
+        fn = robot.kernel(name, w)               # the tape, or a C twin if the source is the packaged's
+        assert getattr(fn, "func", None) is tape.func or fn(*_groups(robot, name, w, rng)) is not None
+        for k in range(60):
+            args = _groups(robot, name, w, rng)
+            if k % 10 == 9:                                     # far out: up to overflow
+                args = [[x * 1e150 for x in g] for g in args]
+            want = py(*args)
+            got = tape(*args)
+            assert len(got) == len(want), t.name
+            for a, b in zip(got, want):
+                assert a == b or (math.isnan(a) and math.isnan(b)), t.name
+                assert math.copysign(1.0, a) == math.copysign(1.0, b) or math.isnan(a), t.name
+        n_kernels += 1
+    assert n_kernels >= 15
+    # The solve's guards carry the Python's texts; bad arguments are errors.
+    t = trace_kernel(robot.model, "forward_dynamics")
+    tape = tape_kernel(t)
+    assert {msg for _, msg in t.graph.guards} <= set(tape.args[2])
+    with pytest.raises(TypeError, match="takes 3 arguments"):
+        tape([0.0] * robot.n, [0.0] * robot.n)
+    with pytest.raises(ValueError, match="q: expected"):
+        tape([0.0] * (robot.n + 1), [0.0] * robot.n, [0.0] * robot.n)
+
+
+def test_a_failed_guard_on_the_tape_raises_the_pythons_error():
+    """A guard (a pivot that must be positive) that fails: ValueError with its text, as in Python."""
+    from rrp3_description.codegen import tape_kernel
+
+    def body(m, be, x):
+        p = be.positive(x[0] - x[1], "pivot not positive")
+        return [p * 2.0, x[1] / p]
+    t = trace("guarded", body, None, [("x", 2)])
+    py, tape = compile_kernel(t), tape_kernel(t)
+    assert tape([3.0, 1.0]) == py([3.0, 1.0]) == (4.0, 0.5)
+    for fn in (py, tape):
+        with pytest.raises(ValueError, match="pivot not positive"):
+            fn([1.0, 3.0])
 
 
 def test_a_kernel_that_refuses_the_robot_is_left_out(motor_robot, capsys):
