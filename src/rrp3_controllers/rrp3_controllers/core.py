@@ -50,6 +50,18 @@ class Answer(NamedTuple):
     parameter_estimate: array.array   #: an adaptive law's estimate; empty for the others
 
 
+_F64 = np.dtype(float)
+
+
+def _doubles(x) -> array.array:
+    """A law's output vector (an ndarray, or a sequence of numbers) as
+    array.array('d'): an ndarray of floats by its bytes (the same doubles,
+    without a Python float per component)."""
+    if type(x) is np.ndarray and x.dtype == _F64:
+        return array.array('d', x.tobytes())
+    return array.array('d', np.asarray(x, dtype=float).tolist())
+
+
 def controller_robot(p: dict):
     """The model the controller believes: robot_description_file (empty: the
     packaged robot) with payload_mass at the end-effector (raises ParameterValueError)."""
@@ -94,6 +106,7 @@ class ControllerCore:
         self._names: Optional[list] = None
         self._index: Optional[list[int]] = None
         self._needed = 0                   # entries a joint state must have for that index
+        self._identity = False             # that index is 0..n-1 (the joints in the robot's order)
         self.answered = 0
         self.last_error: Optional[array.array] = None      # of the last answer
         self.t_last_ns = -1                # stamp of the last joint state (a jump back restarts)
@@ -197,6 +210,7 @@ class ControllerCore:
                 except ValueError:
                     self._index = None
             self._needed = 0 if self._index is None else max(self._index) + 1
+            self._identity = self._index == list(range(self.n))
         return self._index
 
     def _control(self, sec, nanosec, names, position, velocity, force) -> Optional[Answer]:
@@ -210,8 +224,12 @@ class ControllerCore:
                          f'{len(position)} positions, {len(velocity)} velocities')
             return None
         # Float checks and as few numpy calls as possible: this runs once per step.
-        qs = [float(position[i]) for i in idx]
-        qds = [float(velocity[i]) for i in idx]
+        if self._identity and type(position) is array.array and type(velocity) is array.array \
+                and position.typecode == velocity.typecode == 'd':
+            qs, qds = position.tolist()[:self.n], velocity.tolist()[:self.n]   # floats already
+        else:
+            qs = [float(position[i]) for i in idx]
+            qds = [float(velocity[i]) for i in idx]
         if not all(map(math.isfinite, qs + qds)):
             self._reject('joint state', f'non-finite q = {qs}, qd = {qds}')
             return None
@@ -224,7 +242,7 @@ class ControllerCore:
                                              s['trajectory_duration']))
             self.restart_trajectory = False
         out = law.compute(Measurement(t, q, qd, force))
-        effort = array.array('d', out.effort.tolist())
+        effort = _doubles(out.effort)
         if not all(map(math.isfinite, effort)):
             self._say('nan', f'{law.name} produced a non-finite effort at t = {t:.4f} s '
                       f'(q = {q.tolist()}); not sent', 'error')
@@ -232,15 +250,13 @@ class ControllerCore:
         self.answered += 1
         joint = law.space == JOINT
         forced = out.force_desired is not None
-        error = array.array('d', out.error.tolist())
+        error = _doubles(out.error)
         self.last_error = error
         pe = out.parameter_estimate
         return Answer(
             sec, nanosec, itf.make_tag(itf.stamp_to_ns(sec, nanosec)), effort, law.name,
             SPACE_JOINT if joint else SPACE_TASK, '' if joint else itf.BASE_FRAME,
-            array.array('d', out.reference.tolist()),
-            array.array('d', out.measurement.tolist()),
-            error,
+            _doubles(out.reference), _doubles(out.measurement), error,
             tuple(np.asarray(out.force_desired, dtype=float).tolist()) if forced else None,
             tuple(np.asarray(out.force_measured, dtype=float).tolist()) if forced else None,
-            array.array('d', () if pe is None else np.asarray(pe, dtype=float).tolist()))
+            array.array('d') if pe is None else _doubles(pe))

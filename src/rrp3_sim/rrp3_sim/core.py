@@ -117,9 +117,9 @@ class SimulatorCore:
     def _observe(self) -> Published:
         p = self.plant
         sec, nsec = itf.ns_to_stamp(p.t_ns)
-        q, qd, u, _ = p.components()
-        f = self.sensor.measure(p.contact_force).tolist()
+        q, qd, u, contact = p.components()
+        f = self.sensor.measure_components(contact)
         T = self._fk(q)
         return Published(sec, nsec, array.array('d', q), array.array('d', qd),
-                         array.array('d', u), (f[0], f[1], f[2]),
+                         array.array('d', u), f,
                          (T[3], T[7], T[11]), quaternion((T[0:4], T[4:8], T[8:12])))

@@ -23,6 +23,7 @@ so stamps are exact and runs are bit-reproducible.
 """
 from __future__ import annotations
 
+import array
 import math
 from dataclasses import dataclass
 from typing import Optional
@@ -183,7 +184,9 @@ class Plant:
         Raises PlantDiverged, keeping the last finite state, if the result is
         not finite.
         """
-        tau = tau.tolist() if isinstance(tau, np.ndarray) else [float(t) for t in tau]
+        tau = (tau.tolist() if isinstance(tau, np.ndarray)
+               or (type(tau) is array.array and tau.typecode == 'd')     # floats already
+               else [float(t) for t in tau])
         # clip to the effort limit; NaN passes through and is caught below
         u = [t if t != t else (m if t > m else (-m if t < -m else t))
              for t, m in zip(tau, self._limit_list, strict=True)]

@@ -28,6 +28,16 @@ class ForceSensor:
         self._rng = np.random.default_rng(int(seed))
         self._y: Optional[np.ndarray] = None
 
+    def measure_components(self, force: Optional[tuple]) -> tuple:
+        """measure() of a force given as 3 floats (None: no contact, zeros),
+        as a tuple of 3 floats; without noise and filter the force itself
+        (what measure returns then), without an array."""
+        if self.noise_std == 0.0 and self.alpha >= 1.0:
+            return (0.0, 0.0, 0.0) if force is None else (float(force[0]), float(force[1]),
+                                                         float(force[2]))
+        f = self.measure(np.zeros(3) if force is None else np.array(force, dtype=float)).tolist()
+        return (f[0], f[1], f[2])
+
     def measure(self, force: np.ndarray) -> np.ndarray:
         """The sensor's reading of the true force [N]."""
         x = force + self._rng.normal(0.0, self.noise_std, 3) if self.noise_std > 0.0 else force
