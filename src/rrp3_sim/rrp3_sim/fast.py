@@ -24,6 +24,8 @@ as a lockstep simulator applies it after lockstep_timeout.
 from __future__ import annotations
 
 import array
+import contextlib
+import gc
 import itertools
 import json
 import operator
@@ -97,9 +99,31 @@ def simulate(scenario: Scenario, say: Callable[[str], None] = _say_nothing) -> L
     end_ns = round(scenario.duration * 1e9)
     names = list(sim_robot.joint_names)
     states, answers = [], []
+    t0 = time.monotonic()
+    with _no_gc():
+        start = time.perf_counter()
+        stepping = _step_all(sim, ctl, force, names, end_ns, states, answers, scenario, say, t0)
+    return Lockstep(states, answers, sim.diverged, tuple(names), stepping - start)
+
+
+@contextlib.contextmanager
+def _no_gc():
+    """The cyclic garbage collector off meanwhile: the stepping and the bag
+    make no reference cycles, only many small containers, on which its
+    generational passes (ever longer, as the run's lists grow) were spent."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
+def _step_all(sim, ctl, force, names, end_ns, states, answers, scenario, say, t0) -> float:
+    """The lockstep loop of simulate(); the perf_counter at its end."""
     plant = sim.plant
-    t0 = last = time.monotonic()
-    start = time.perf_counter()
+    last = t0
     while True:
         o = sim.published
         states.append(o)
@@ -116,7 +140,7 @@ def simulate(scenario: Scenario, say: Callable[[str], None] = _say_nothing) -> L
         if plant.k % 1000 == 0 and time.monotonic() - last >= PROGRESS_S:
             last = time.monotonic()
             say(f't = {plant.t:6.2f} / {scenario.duration:g} s sim ({last - t0:5.1f} s wall)')
-    return Lockstep(states, answers, sim.diverged, tuple(names), time.perf_counter() - start)
+    return time.perf_counter()
 
 
 # ------------------------------------------------------------------ the bag
@@ -336,8 +360,9 @@ def run(scenario: Scenario, out_dir, *, write_bag: bool = True, figures: bool = 
     topics = tuple(scenario.record)
     t1 = time.perf_counter()
     recorder = {**scenario.recorder, **({'storage': storage} if storage else {})}
-    counts = (record_bag(out / 'bag', lockstep, topics, recorder) if write_bag
-              else _counts(lockstep, topics))
+    with _no_gc():
+        counts = (record_bag(out / 'bag', lockstep, topics, recorder) if write_bag
+                  else _counts(lockstep, topics))
     wall = lockstep.stepping_s + time.perf_counter() - t1       # stepping + recording
     steps = len(lockstep.states) - 1
     diverged = lockstep.diverged
