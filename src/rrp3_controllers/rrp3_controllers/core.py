@@ -50,18 +50,6 @@ class Answer(NamedTuple):
     parameter_estimate: array.array   #: an adaptive law's estimate; empty for the others
 
 
-_F64 = np.dtype(float)
-
-
-def _doubles(x) -> array.array:
-    """A law's output vector (an ndarray, or a sequence of numbers) as
-    array.array('d'): an ndarray of floats by its bytes (the same doubles,
-    without a Python float per component)."""
-    if type(x) is np.ndarray and x.dtype == _F64:
-        return array.array('d', x.tobytes())
-    return array.array('d', np.asarray(x, dtype=float).tolist())
-
-
 def controller_robot(p: dict):
     """The model the controller believes: robot_description_file (empty: the
     packaged robot) with payload_mass at the end-effector (raises ParameterValueError)."""
@@ -242,7 +230,7 @@ class ControllerCore:
                                              s['trajectory_duration']))
             self.restart_trajectory = False
         out = law.compute(Measurement(t, q, qd, force))
-        effort = _doubles(out.effort)
+        effort = array.array('d', out.effort.tolist())
         if not all(map(math.isfinite, effort)):
             self._say('nan', f'{law.name} produced a non-finite effort at t = {t:.4f} s '
                       f'(q = {q.tolist()}); not sent', 'error')
@@ -250,13 +238,15 @@ class ControllerCore:
         self.answered += 1
         joint = law.space == JOINT
         forced = out.force_desired is not None
-        error = _doubles(out.error)
+        error = array.array('d', out.error.tolist())
         self.last_error = error
         pe = out.parameter_estimate
         return Answer(
             sec, nanosec, itf.make_tag(itf.stamp_to_ns(sec, nanosec)), effort, law.name,
             SPACE_JOINT if joint else SPACE_TASK, '' if joint else itf.BASE_FRAME,
-            _doubles(out.reference), _doubles(out.measurement), error,
+            array.array('d', out.reference.tolist()),
+            array.array('d', out.measurement.tolist()),
+            error,
             tuple(np.asarray(out.force_desired, dtype=float).tolist()) if forced else None,
             tuple(np.asarray(out.force_measured, dtype=float).tolist()) if forced else None,
-            array.array('d') if pe is None else _doubles(pe))
+            array.array('d', () if pe is None else np.asarray(pe, dtype=float).tolist()))
