@@ -94,6 +94,7 @@ class ControllerCore:
         self._names: Optional[list] = None
         self._index: Optional[list[int]] = None
         self._needed = 0                   # entries a joint state must have for that index
+        self._identity = False             # that index is 0..n-1 (the joints in the robot's order)
         self.answered = 0
         self.last_error: Optional[array.array] = None      # of the last answer
         self.t_last_ns = -1                # stamp of the last joint state (a jump back restarts)
@@ -197,6 +198,7 @@ class ControllerCore:
                 except ValueError:
                     self._index = None
             self._needed = 0 if self._index is None else max(self._index) + 1
+            self._identity = self._index == list(range(self.n))
         return self._index
 
     def _control(self, sec, nanosec, names, position, velocity, force) -> Optional[Answer]:
@@ -210,8 +212,12 @@ class ControllerCore:
                          f'{len(position)} positions, {len(velocity)} velocities')
             return None
         # Float checks and as few numpy calls as possible: this runs once per step.
-        qs = [float(position[i]) for i in idx]
-        qds = [float(velocity[i]) for i in idx]
+        if self._identity and type(position) is array.array and type(velocity) is array.array \
+                and position.typecode == velocity.typecode == 'd':
+            qs, qds = position.tolist()[:self.n], velocity.tolist()[:self.n]   # floats already
+        else:
+            qs = [float(position[i]) for i in idx]
+            qds = [float(velocity[i]) for i in idx]
         if not all(map(math.isfinite, qs + qds)):
             self._reject('joint state', f'non-finite q = {qs}, qd = {qds}')
             return None

@@ -24,8 +24,11 @@ as a lockstep simulator applies it after lockstep_timeout.
 from __future__ import annotations
 
 import array
+import contextlib
+import gc
 import itertools
 import json
+import operator
 import time
 from pathlib import Path
 from typing import Callable, NamedTuple, Optional
@@ -96,9 +99,31 @@ def simulate(scenario: Scenario, say: Callable[[str], None] = _say_nothing) -> L
     end_ns = round(scenario.duration * 1e9)
     names = list(sim_robot.joint_names)
     states, answers = [], []
+    t0 = time.monotonic()
+    with _no_gc():
+        start = time.perf_counter()
+        stepping = _step_all(sim, ctl, force, names, end_ns, states, answers, scenario, say, t0)
+    return Lockstep(states, answers, sim.diverged, tuple(names), stepping - start)
+
+
+@contextlib.contextmanager
+def _no_gc():
+    """The cyclic garbage collector off meanwhile: the stepping and the bag
+    make no reference cycles, only many small containers, on which its
+    generational passes (ever longer, as the run's lists grow) were spent."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
+def _step_all(sim, ctl, force, names, end_ns, states, answers, scenario, say, t0) -> float:
+    """The lockstep loop of simulate(); the perf_counter at its end."""
     plant = sim.plant
-    t0 = last = time.monotonic()
-    start = time.perf_counter()
+    last = t0
     while True:
         o = sim.published
         states.append(o)
@@ -115,13 +140,18 @@ def simulate(scenario: Scenario, say: Callable[[str], None] = _say_nothing) -> L
         if plant.k % 1000 == 0 and time.monotonic() - last >= PROGRESS_S:
             last = time.monotonic()
             say(f't = {plant.t:6.2f} / {scenario.duration:g} s sim ({last - t0:5.1f} s wall)')
-    return Lockstep(states, answers, sim.diverged, tuple(names), time.perf_counter() - start)
+    return time.perf_counter()
 
 
 # ------------------------------------------------------------------ the bag
+_SEC, _NSEC = operator.attrgetter('sec'), operator.attrgetter('nanosec')
+
+
 def _stamps(items) -> tuple:
-    st = np.array([(s.sec, s.nanosec) for s in items], dtype=np.int64).reshape(-1, 2)
-    return st[:, 0], st[:, 1]
+    """(sec, nanosec) of each item as two int64 arrays."""
+    n = len(items)
+    return (np.fromiter(map(_SEC, items), dtype=np.int64, count=n),
+            np.fromiter(map(_NSEC, items), dtype=np.int64, count=n))
 
 
 def _rows(col: list) -> np.ndarray:
@@ -133,13 +163,14 @@ def _rows(col: list) -> np.ndarray:
                        count=len(col) * width).reshape(len(col), width)
 
 
-def _encoded(run: Lockstep, topic: str) -> list:
+def _encoded(run: Lockstep, topic: str, stamps: Optional[tuple] = None) -> list:
     """The CDR messages of one topic, in step order (answered steps only for
-    the controller's topics), as the nodes serialise them."""
+    the controller's topics), as the nodes serialise them. ``stamps``:
+    _stamps(run.states), when the caller has it already."""
     states = run.states
     if topic in ANSWER_TOPICS:
         return _answer_messages(topic, [a for a in run.answers if a is not None])
-    sec, nsec = _stamps(states)
+    sec, nsec = _stamps(states) if stamps is None else stamps
     if topic == itf.JOINT_STATES:
         lay = (Layout().header('').strings('name', run.joint_names)
                .float64_sequence('position', 3).float64_sequence('velocity', 3)
@@ -239,7 +270,8 @@ def record_bag(path: Path, run: Lockstep, topics, recorder: Optional[dict] = Non
     rec = build({**load_parameter_defaults('rrp3_sim', 'recorder.yaml'), **(recorder or {}),
                  'bag': str(path), 'topics': list(topics)})
     order = rec['topics']                    # the recorder's topics, in its order
-    raws = {t: _encoded(run, t) for t in order}
+    stamps = _stamps(run.states)
+    raws = {t: _encoded(run, t, stamps) for t in order}
     state_topics = [t for t in order if t not in ANSWER_TOPICS]
     answer_topics = [t for t in order if t in ANSWER_TOPICS]
     qos = [discovered_qos()]
@@ -328,8 +360,9 @@ def run(scenario: Scenario, out_dir, *, write_bag: bool = True, figures: bool = 
     topics = tuple(scenario.record)
     t1 = time.perf_counter()
     recorder = {**scenario.recorder, **({'storage': storage} if storage else {})}
-    counts = (record_bag(out / 'bag', lockstep, topics, recorder) if write_bag
-              else _counts(lockstep, topics))
+    with _no_gc():
+        counts = (record_bag(out / 'bag', lockstep, topics, recorder) if write_bag
+                  else _counts(lockstep, topics))
     wall = lockstep.stepping_s + time.perf_counter() - t1       # stepping + recording
     steps = len(lockstep.states) - 1
     diverged = lockstep.diverged
