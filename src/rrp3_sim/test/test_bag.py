@@ -316,6 +316,14 @@ def _raw_messages(bag_dir):
         return [(c.id, t, raw) for c, t, raw in r.messages()]
 
 
+def _zeros3_raw() -> bytes:
+    """The CDR bytes of a Float64MultiArray of three zeros."""
+    ts = typestore()
+    return ts.serialize_cdr(ts.types['std_msgs/msg/Float64MultiArray'](
+        ts.types['std_msgs/msg/MultiArrayLayout']([], 0), np.zeros(3)),
+        'std_msgs/msg/Float64MultiArray')
+
+
 def test_qos_is_asked_when_the_first_message_arrives_not_when_it_is_flushed(tmp_path):
     """A reorder window longer than the run holds every message until close,
     when the recorder's publishers are gone from the graph: the QoS asked at
@@ -326,10 +334,7 @@ def test_qos_is_asked_when_the_first_message_arrives_not_when_it_is_flushed(tmp_
         return [_RELIABLE_QOS] if alive[0] else []
     w = BagWriter(tmp_path / 'b', 'mcap', reorder_window_ns=60 * 10**9, qos_of=qos_of)
     w.add_topic('/a', 'std_msgs/msg/Float64MultiArray')
-    ts = typestore()
-    raw = ts.serialize_cdr(ts.types['std_msgs/msg/Float64MultiArray'](
-        ts.types['std_msgs/msg/MultiArrayLayout']([], 0), np.zeros(3)),
-        'std_msgs/msg/Float64MultiArray')
+    raw = _zeros3_raw()
     for k in range(10):
         w.write('/a', k * 1_000_000, raw)
     alive[0] = False                 # the publishers stop before the bag closes
@@ -365,10 +370,7 @@ def test_a_graph_that_lags_the_whole_run_is_asked_again_from_the_loop(tmp_path):
     w = BagWriter(tmp_path / 'b', 'mcap', reorder_window_ns=60 * 10**9, qos_of=qos_of)
     w.add_topic('/a', 'std_msgs/msg/Float64MultiArray')
     w.add_topic('/quiet', 'std_msgs/msg/Float64MultiArray')
-    ts = typestore()
-    raw = ts.serialize_cdr(ts.types['std_msgs/msg/Float64MultiArray'](
-        ts.types['std_msgs/msg/MultiArrayLayout']([], 0), np.zeros(3)),
-        'std_msgs/msg/Float64MultiArray')
+    raw = _zeros3_raw()
     assert w.ask_missing_qos() == 0 and asked == []      # no message yet: nothing to ask
     for k in range(5):
         w.write('/a', k * 1_000_000, raw)
@@ -394,10 +396,7 @@ def test_a_topic_never_on_the_graph_is_listed_as_qos_unknown(tmp_path):
     w = BagWriter(tmp_path / 'b', 'mcap', qos_of=lambda topic: [_RELIABLE_QOS] if topic == '/a' else [])
     for name in ('/a', '/b'):
         w.add_topic(name, 'std_msgs/msg/Float64MultiArray')
-    ts = typestore()
-    raw = ts.serialize_cdr(ts.types['std_msgs/msg/Float64MultiArray'](
-        ts.types['std_msgs/msg/MultiArrayLayout']([], 0), np.zeros(3)),
-        'std_msgs/msg/Float64MultiArray')
+    raw = _zeros3_raw()
     for k in range(3):
         w.write('/a', k * 1_000_000, raw)
         w.write('/b', k * 1_000_000, raw)
