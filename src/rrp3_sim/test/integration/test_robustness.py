@@ -50,7 +50,12 @@ def test_realtime_control_under_two_busy_loops_converges_and_stays_off_the_stops
     with busy_loops(2):
         rec = ros.start('recorder', 'recorder', params={'bag': str(bag),
                                                         'topics': ['/controller/state']})
-        sim = ros.start('simulator', 'simulator', params={'mode': 'realtime', 'end_time': 6.0})
+        # The run starts once the controller's subscriptions are matched (the
+        # start guarantee), not after however long it takes to start beside
+        # the busy loops: it answers from the first states on.
+        sim = ros.start('simulator', 'simulator', params={
+            'mode': 'realtime', 'end_time': 6.0,
+            'expected_subscribers': [f'{t}={n}' for t, n in SIMULATOR_LISTENERS.items()]})
         ctl = ros.start('controller', 'controller', params={
             'controller': law, **target,
             'expected_subscribers': ['/effort_controller/commands=1', '/controller/state=1']})
