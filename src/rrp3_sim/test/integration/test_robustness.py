@@ -43,9 +43,13 @@ def read_states(bag):
 ])
 def test_realtime_control_under_two_busy_loops_converges_and_stays_off_the_stops(
         ros, tmp_path, law, target):
-    """6 s of sim time in realtime mode beside two busy loops; the controller's
+    """8 s of sim time in realtime mode beside two busy loops; the controller's
     states are recorded by the recorder (a test probe in this process would
-    lag behind under the load) and read back from the bag."""
+    lag behind under the load) and read back from the bag. The run starts once
+    the controller's subscriptions are matched; the controller's own first
+    answer waits for its listeners (the recorder) to match, which Fast DDS can
+    take seconds for even on an idle machine (2.05 s seen): meanwhile the
+    simulator steps on the safe effort."""
     bag = tmp_path / 'bag'
     with busy_loops(2):
         rec = ros.start('recorder', 'recorder', params={'bag': str(bag),
@@ -54,7 +58,7 @@ def test_realtime_control_under_two_busy_loops_converges_and_stays_off_the_stops
         # start guarantee), not after however long it takes to start beside
         # the busy loops: it answers from the first states on.
         sim = ros.start('simulator', 'simulator', params={
-            'mode': 'realtime', 'end_time': 6.0,
+            'mode': 'realtime', 'end_time': 8.0,
             'expected_subscribers': [f'{t}={n}' for t, n in SIMULATOR_LISTENERS.items()]})
         ctl = ros.start('controller', 'controller', params={
             'controller': law, **target,
@@ -64,7 +68,7 @@ def test_realtime_control_under_two_busy_loops_converges_and_stays_off_the_stops
     states = read_states(bag)
     t = np.array([stamp_s(s) for s in states])
     # (realtime: the simulator steps on the safe effort until the controller's first answer)
-    assert t[0] < 2.0 and t[-1] > 5.9, (t[:3], t[-3:])
+    assert t[0] < 4.0 and t[-1] > 7.9, (t[:3], t[-3:])
     assert len(states) > 1000, ros.logs()
     if law == 'joint_pd_gravity':
         # Never at a joint stop (the arm once ended pinned at q = (pi, 0, pi)) ...
@@ -72,7 +76,7 @@ def test_realtime_control_under_two_busy_loops_converges_and_stays_off_the_stops
         assert np.all(q > LOWER + 1e-3) and np.all(q < UPPER - 1e-3), (q.min(axis=0), q.max(axis=0))
     assert np.all(np.isfinite([s.effort for s in states]))
     # ... and converged to the target within 1e-3.
-    err = np.array([s.error for s, ti in zip(states, t) if ti >= 5.0])
+    err = np.array([s.error for s, ti in zip(states, t) if ti >= 7.0])
     assert np.max(np.abs(err)) < 1e-3, (np.max(np.abs(err), axis=0), sim.output()[-1500:])
 
 
