@@ -1,5 +1,7 @@
 """The isolation every rrp3 run gets by default (processes.isolated_env), and
 how the suite's executables are found (processes.executable)."""
+import os
+import subprocess
 import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -27,6 +29,17 @@ def test_defaults_are_a_free_domain_localhost_discovery_and_the_packaged_profile
         hb = writer.find('f:times/f:heartbeatPeriod', NS)
         period = int(hb.find('f:sec', NS).text) + int(hb.find('f:nanosec', NS).text) * 1e-9
         assert period == 0.05
+        part = ET.parse(profile).getroot().find('f:profiles/f:participant', NS)
+        assert part.get('is_default_profile') == 'true'
+        la = part.find('f:rtps/f:builtin/f:discovery_config/f:leaseAnnouncement', NS)
+        assert int(la.find('f:sec', NS).text) + int(la.find('f:nanosec', NS).text) * 1e-9 == 0.25
+        # Fast DDS itself takes the file: a node made with it says nothing of it.
+        made = subprocess.run(
+            [sys.executable, '-c', 'import rclpy; rclpy.init(); n = rclpy.create_node("p"); '
+             'n.destroy_node(); rclpy.shutdown(); print("made")'],
+            env={**os.environ, **env}, capture_output=True, text=True, timeout=60)
+        assert made.stdout.strip() == 'made' and made.returncode == 0, made.stderr
+        assert 'xml' not in made.stderr.lower() and 'error' not in made.stderr.lower(), made.stderr
     finally:
         lease.release()
 
