@@ -26,8 +26,22 @@ demo: setup
 model: setup
 	$(VENV)/bin/rrp3-model-report
 
+# The suite in three parts, each run whatever the others gave; either failing
+# fails. 1. The single-process tests on every core (pytest-xdist). 2. The
+# multi-process tests of src/rrp3_sim/test/integration, two at a time (each in
+# a ROS domain of its own; lockstep runs do not depend on timing). 3. The ones
+# marked `alone` (realtime timing: control beside busy loops, the watchdog,
+# the recorder keeping up), one at a time with nothing else running.
+# TEST_JOBS=1 runs parts 1 and 2 one test at a time.
+TEST_JOBS ?= 2
+INTEGRATION := src/rrp3_sim/test/integration
 test: setup
-	$(PY) -m pytest
+	@$(PY) -m pytest -n $(TEST_JOBS) --dist load --ignore=$(INTEGRATION); unit=$$?; \
+	$(PY) -m pytest -n $(TEST_JOBS) --dist loadgroup -m 'not alone' $(INTEGRATION); multi=$$?; \
+	$(PY) -m pytest -m alone $(INTEGRATION); alone=$$?; \
+	word() { [ "$$1" = 0 ] && echo passed || echo FAILED; }; \
+	echo "[test] single-process: $$(word $$unit); multi-process: $$(word $$multi); alone: $$(word $$alone)"; \
+	[ $$unit = 0 ] && [ $$multi = 0 ] && [ $$alone = 0 ]
 
 colcon:
 	@bash tools/colcon.sh build

@@ -36,6 +36,7 @@ def read_states(bag):
                 .iter_decoded_messages(topics=['/controller/state'])]
 
 
+@pytest.mark.alone
 @pytest.mark.timeout(180)
 @pytest.mark.parametrize('law, target', [
     ('joint_pd_gravity', {'q_desired': [0.8, -0.05, 0.6]}),
@@ -80,6 +81,7 @@ def test_realtime_control_under_two_busy_loops_converges_and_stays_off_the_stops
     assert np.max(np.abs(err)) < 1e-3, (np.max(np.abs(err), axis=0), sim.output()[-1500:])
 
 
+@pytest.mark.alone
 def test_a_stale_command_burst_is_dropped_and_only_the_newest_is_applied(ros):
     probe = ros.probe()
     box = probe.listen(itf.JOINT_STATES, JointState, depth=20000)
@@ -113,6 +115,7 @@ def test_a_stale_command_burst_is_dropped_and_only_the_newest_is_applied(ros):
     assert m and int(m[-1].split('stale/duplicate ')[1].split(',')[0]) >= 1, out[-2000:]
 
 
+@pytest.mark.alone
 @pytest.mark.timeout(150)
 def test_realtime_bag_ends_at_the_signal_with_every_step_under_load(ros, tmp_path):
     from mcap.reader import make_reader

@@ -36,6 +36,9 @@ def read_results(out: Path) -> list[dict]:
     with open(out / 'results.csv', newline='') as f:
         return list(csv.DictReader(f))
 
+# One xdist worker runs this module's tests (`make test`): they share grid_sweep.
+pytestmark = pytest.mark.xdist_group('sweep')
+
 
 def analytic_error(scenario, kf: float, k: float) -> float:
     """(f_d.n - K (x_r - x_d).n) / (1 + K_F K), from the scenario's own values."""
