@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import array
 import math
-from collections import OrderedDict
 from typing import Callable, NamedTuple, Optional
 
 import numpy as np
@@ -26,7 +25,8 @@ from .trajectory import point_to_point
 
 #: The parameter that holds the target, by the space of the law's reference.
 TARGET = {JOINT: 'q_desired', TASK: 'x_desired'}
-#: Wrenches kept for pairing with the joint state of the same stamp.
+#: Wrenches kept for pairing with the joint state of the same stamp (at least
+#: this many; the oldest are dropped in batches, when twice as many are held).
 WRENCH_BUFFER = 64
 
 SPACE_JOINT, SPACE_TASK = 0, 1      #: rrp3_msgs/ControllerState.SPACE_*
@@ -88,7 +88,7 @@ class ControllerCore:
         self.settings = settings
         self.law = settings['law']
         self.restart_trajectory = True     # the first state starts the move to the target
-        self.wrenches: OrderedDict[int, np.ndarray] = OrderedDict()
+        self.wrenches: dict[int, tuple] = {}     # stamp [ns] -> force, in arrival order
         self.synced = False                # wrench stamps equal joint-state stamps (simulation)
         self.pending = None                # a joint state waiting for the wrench of its stamp
         self._names: Optional[list] = None
@@ -122,17 +122,19 @@ class ControllerCore:
     # -- measurements -----------------------------------------------------
     def wrench(self, sec: int, nanosec: int, force) -> Optional[Answer]:
         """A wrench [N, base frame]; the answer to a state that waited for it, if any."""
-        stamp = itf.stamp_to_ns(sec, nanosec)
+        stamp = sec * 1_000_000_000 + nanosec        # itf.stamp_to_ns, inlined (once per step)
         if stamp < self.wrench_last_ns:
             self.wrenches.clear()          # time jumped back: the old run's wrenches are void
         self.wrench_last_ns = stamp
+        force = (float(force[0]), float(force[1]), float(force[2]))
         if not all(map(math.isfinite, force)):
             self._reject('wrench', f'non-finite force {list(force)}')
             return None
-        force = np.array(force, dtype=float)
-        self.wrenches[stamp] = force
-        while len(self.wrenches) > WRENCH_BUFFER:
-            self.wrenches.popitem(last=False)
+        wrenches = self.wrenches
+        wrenches.pop(stamp, None)          # a repeated stamp counts as the newest
+        wrenches[stamp] = force
+        if len(wrenches) > 2 * WRENCH_BUFFER:      # drop the oldest, keep WRENCH_BUFFER
+            self.wrenches = dict(list(wrenches.items())[-WRENCH_BUFFER:])
         if self.pending is not None:
             pending_stamp, state = self.pending
             if pending_stamp == stamp:
@@ -143,7 +145,7 @@ class ControllerCore:
             return self._control(*state, force)
         return None
 
-    def _force_for(self, stamp: int, state: tuple) -> Optional[np.ndarray]:
+    def _force_for(self, stamp: int, state: tuple) -> Optional[tuple]:
         """The wrench of this step, or None when it must be waited for.
 
         In simulation the wrench and the JointState of a step carry the same
@@ -166,7 +168,7 @@ class ControllerCore:
     def joint_state(self, sec: int, nanosec: int, names, position, velocity) -> Optional[Answer]:
         """A joint state; its answer, or None (rejected, or waiting for its wrench)."""
         state = (sec, nanosec, names, position, velocity)
-        stamp = itf.stamp_to_ns(sec, nanosec)
+        stamp = sec * 1_000_000_000 + nanosec        # itf.stamp_to_ns, inlined (once per step)
         if stamp < self.t_last_ns:
             self._time_jumped_back(stamp)
         self.t_last_ns = stamp
@@ -230,7 +232,7 @@ class ControllerCore:
                                              s['trajectory_duration']))
             self.restart_trajectory = False
         out = law.compute(Measurement(t, q, qd, force))
-        effort = array.array('d', out.effort.tolist())
+        effort = _doubles(out.effort)
         if not all(map(math.isfinite, effort)):
             self._say('nan', f'{law.name} produced a non-finite effort at t = {t:.4f} s '
                       f'(q = {q.tolist()}); not sent', 'error')
@@ -238,15 +240,18 @@ class ControllerCore:
         self.answered += 1
         joint = law.space == JOINT
         forced = out.force_desired is not None
-        error = array.array('d', out.error.tolist())
+        error = _doubles(out.error)
         self.last_error = error
         pe = out.parameter_estimate
         return Answer(
-            sec, nanosec, itf.make_tag(itf.stamp_to_ns(sec, nanosec)), effort, law.name,
+            sec, nanosec, itf.make_tag(sec * 1_000_000_000 + nanosec), effort, law.name,
             SPACE_JOINT if joint else SPACE_TASK, '' if joint else itf.BASE_FRAME,
-            array.array('d', out.reference.tolist()),
-            array.array('d', out.measurement.tolist()),
-            error,
-            tuple(np.asarray(out.force_desired, dtype=float).tolist()) if forced else None,
-            tuple(np.asarray(out.force_measured, dtype=float).tolist()) if forced else None,
-            array.array('d', () if pe is None else np.asarray(pe, dtype=float).tolist()))
+            _doubles(out.reference), _doubles(out.measurement), error,
+            tuple(_doubles(out.force_desired)) if forced else None,
+            tuple(_doubles(out.force_measured)) if forced else None,
+            _doubles(() if pe is None else pe))
+
+
+def _doubles(x) -> array.array:
+    """A law's output vector (a list, tuple or numpy array of floats) as array('d')."""
+    return array.array('d', x.tolist() if type(x) is np.ndarray else x)

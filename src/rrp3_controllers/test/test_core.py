@@ -87,3 +87,22 @@ def test_the_parameter_estimate_is_in_the_answer():
 
 if __name__ == '__main__':
     pytest.main([__file__])
+
+
+def test_the_wrench_buffer_keeps_the_latest_and_pairs_by_stamp():
+    from rrp3_controllers.core import WRENCH_BUFFER
+    core, _ = core_of('force_inner_position')
+    step = 1_000_000
+    for k in range(5 * WRENCH_BUFFER):          # wrenches of steps 0.. run ahead of the states
+        assert core.wrench(0, k * step, [0.0, float(k), 0.0]) is None
+        assert WRENCH_BUFFER <= len(core.wrenches) <= 2 * WRENCH_BUFFER or k < WRENCH_BUFFER
+    newest = 5 * WRENCH_BUFFER - 1
+    assert newest * step in core.wrenches and (newest - WRENCH_BUFFER + 1) * step in core.wrenches
+    assert 0 not in core.wrenches                # the oldest were dropped
+    # A state is paired with the wrench of its own stamp, not with the latest one.
+    k = newest - WRENCH_BUFFER // 2
+    a = core.joint_state(0, k * step, [], Q0, QD0)
+    assert a is not None and a.force_measured == (0.0, float(k), 0.0)
+    # A repeated stamp replaces the reading it had.
+    core.wrench(0, k * step, [0.0, -1.0, 0.0])
+    assert core.wrenches[k * step] == (0.0, -1.0, 0.0)

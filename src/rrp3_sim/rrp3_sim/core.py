@@ -17,7 +17,6 @@ import array
 import math
 from typing import NamedTuple, Optional
 
-from rrp3_description import interfaces as itf
 
 from .plant import Plant, PlantDiverged
 from .sensor import ForceSensor
@@ -116,7 +115,7 @@ class SimulatorCore:
 
     def _observe(self) -> Published:
         p = self.plant
-        sec, nsec = itf.ns_to_stamp(p.t_ns)
+        sec, nsec = divmod(p.t_ns, 1_000_000_000)     # itf.ns_to_stamp (t_ns is an int)
         q, qd, u, contact = p.components()
         f = self.sensor.measure_components(contact)
         T = self._fk(q)

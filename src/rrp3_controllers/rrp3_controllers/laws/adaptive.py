@@ -79,7 +79,8 @@ class Adaptive(ControlLaw):
         ed = [a - b for a, b in zip(qd_d, qd)]
         qd_r = [qd_d[i] + lam[i] * e[i] for i in range(n)]
         sigma = [ed[i] + lam[i] * e[i] for i in range(n)]
-        Y = np.array(self._regressor(q, qd, qd_r, [qdd_d[i] + lam[i] * ed[i] for i in range(n)]))
+        y = self._regressor(q, qd, qd_r, [qdd_d[i] + lam[i] * ed[i] for i in range(n)])
+        Y = np.fromiter(y, dtype=float, count=len(y))     # (np.array of a tuple: ~2x the time)
         Y.shape = (n, Y.size // n)
         if self.t is not None and m.t > self.t:
             self.estimate = self.estimate + min(m.t - self.t, MAX_DT) * self.gamma * (
@@ -88,7 +89,7 @@ class Adaptive(ControlLaw):
         u = (Y @ self.estimate).tolist()
         kd, fv, fs = self._kd, self._viscous, self._coulomb
         effort = [u[i] + kd[i] * sigma[i] + (fv[i] * qd[i] + fs[i] * _sign(qd[i])) for i in range(n)]
-        return LawOutput(clip_effort(self.robot, effort), np.array(q_d), m.q, np.array(e),
+        return LawOutput(clip_effort(self.robot, effort), q_d, m.q, e,
                          parameter_estimate=self.estimate.copy())
 
 

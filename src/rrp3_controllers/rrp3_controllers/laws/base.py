@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import abc
-from typing import Callable, ClassVar, NamedTuple, Optional
+from typing import Callable, ClassVar, NamedTuple, Optional, Sequence
 
 import numpy as np
 
@@ -24,21 +24,26 @@ class Measurement(NamedTuple):
     t: float                         #: s (the JointState stamp)
     q: np.ndarray                    #: rad | m
     qd: np.ndarray                   #: rad/s | m/s
-    force: Optional[np.ndarray] = None
+    force: Optional[Sequence[float]] = None
     """N, base frame: the force the environment exerts ON the end-effector
-    (/ft_sensor/wrench), or None when no measurement has arrived."""
+    (/ft_sensor/wrench; 3 floats, an array or a tuple), or None when no
+    measurement has arrived."""
 
 
 class LawOutput(NamedTuple):
-    """A law's effort and the quantities it regulated, for ~/state."""
+    """A law's effort and the quantities it regulated, for ~/state.
 
-    effort: np.ndarray               #: N m | N, per joint
-    reference: np.ndarray
-    measurement: np.ndarray
-    error: np.ndarray                #: reference - measurement
-    force_desired: Optional[np.ndarray] = None   #: N, base frame, sensor convention
-    force_measured: Optional[np.ndarray] = None
-    parameter_estimate: Optional[np.ndarray] = None   #: adaptive laws: the estimate pi^
+    Each field is a sequence of floats: a list or tuple (what the laws, which
+    run on floats, return) or a numpy array.
+    """
+
+    effort: Sequence[float]          #: N m | N, per joint
+    reference: Sequence[float]
+    measurement: Sequence[float]
+    error: Sequence[float]           #: reference - measurement
+    force_desired: Optional[Sequence[float]] = None   #: N, base frame, sensor convention
+    force_measured: Optional[Sequence[float]] = None
+    parameter_estimate: Optional[Sequence[float]] = None   #: adaptive laws: the estimate pi^
 
 
 class ControlLaw(abc.ABC):

@@ -98,4 +98,4 @@ class Compliance(TaskSpaceLaw):
                                  self._kp, self._kd)
         else:
             u = self._pd_gravity(q, qd, J, e, self._kp, self._kd)
-        return LawOutput(u, np.array(x_d), np.array(x), np.array(e))
+        return LawOutput(u, x_d, x, e)

@@ -46,13 +46,19 @@ MAX_DT = 0.05
 
 def measured_force(law: str, m: Measurement) -> np.ndarray:
     """m.force [N, base frame, sensor convention]; ValueError naming the law if absent."""
-    if m.force is None:
+    return np.array(force_floats(law, m))
+
+
+def force_floats(law: str, m: Measurement) -> list:
+    """:func:`measured_force` as a list of floats (what the laws compute with)."""
+    f = m.force
+    if f is None:
         raise ValueError(f'{law} needs a force measurement (Measurement.force)')
-    return np.asarray(m.force, dtype=float)
+    return f.tolist() if type(f) is np.ndarray else [float(f[0]), float(f[1]), float(f[2])]
 
 
 def inner_motion_loop(robot, dynamics, q: list, qd: list, J: list, bias: list, xdd: list,
-                      f: list) -> np.ndarray:
+                      f: list) -> list:
     """u = B y + n + J^T f_e, y = J^-1 (xdd - J' q') (Siciliano eqs. 9.50-9.51, clipped):
     with an exact model the end-effector's acceleration is xdd [m/s^2, base
     frame] whatever the measured contact force f (sensor convention, f_e = -f).
@@ -83,17 +89,17 @@ class ForceLaw(TaskSpaceLaw):
         self.f_desired = v.vector('f_desired', f_desired, 3)
         # The laws run on floats (see task.py).
         self._kp, self._kd, self._kf = self.kp.tolist(), self.kd.tolist(), self.kf.tolist()
-        self._md, self._fd = self.md.tolist(), self.f_desired.tolist()
+        self._md, self._fd = self.md.tolist(), tuple(self.f_desired.tolist())
 
     def set_force_desired(self, f) -> None:
         """f_desired [N, base frame, the sensor's convention]; validated."""
         self.f_desired = v.vector('force reference', f, 3)
-        self._fd = self.f_desired.tolist()
+        self._fd = tuple(self.f_desired.tolist())
 
-    def _force(self, m: Measurement) -> np.ndarray:
-        return measured_force(self.name, m)
+    def _force(self, m: Measurement) -> list:
+        return force_floats(self.name, m)
 
-    def _inner(self, q: list, qd: list, J: list, bias: list, a: list, f: list) -> np.ndarray:
+    def _inner(self, q: list, qd: list, J: list, bias: list, a: list, f: list) -> list:
         """u = B y + n + J^T f_e with y = J^-1 (M_d^-1 a - J' q') (eqs. 9.50-9.51),
         on floats (J: 9 numbers row-major, the others 3)."""
         md = self._md
@@ -169,16 +175,14 @@ class ForceInnerPosition(ForceLaw):
         return [k * d + x for k, d, x in zip(self._kf, df, xi)]
 
     def compute(self, m: Measurement) -> LawOutput:
-        f = self._force(m)
-        fl = f.tolist()
+        fl = self._force(m)
         x_d = components(self.reference, m.t)[0]
         q, qd, x, J, bias = self._task_state(m)
         x_F = [a + b for a, b in zip(x_d, self._x_force(m.t, fl))]
         v, kp, kd = mat_vec(J, qd), self._kp, self._kd
         a = [kp[i] * (x_F[i] - x[i]) - kd[i] * v[i] for i in range(3)]
         u = self._inner(q, qd, J, bias, a, fl)
-        return LawOutput(u, np.array(x_d), np.array(x), np.array([a - b for a, b in zip(x_d, x)]),
-                         self.f_desired.copy(), f)
+        return LawOutput(u, x_d, x, [a - b for a, b in zip(x_d, x)], self._fd, fl)
 
 
 class ParallelForcePosition(ForceInnerPosition):
@@ -201,15 +205,14 @@ class ParallelForcePosition(ForceInnerPosition):
     name = 'parallel_force_position'
 
     def compute(self, m: Measurement) -> LawOutput:
-        f = self._force(m)
-        fl = f.tolist()
+        fl = self._force(m)
         x_d = components(self.reference, m.t)[0]
         q, qd, x, J, bias = self._task_state(m)
         e = [a - b for a, b in zip(x_d, x)]
         x_F, v, kp, kd = self._x_force(m.t, fl), mat_vec(J, qd), self._kp, self._kd
         a = [kp[i] * (e[i] + x_F[i]) - kd[i] * v[i] for i in range(3)]
         u = self._inner(q, qd, J, bias, a, fl)
-        return LawOutput(u, np.array(x_d), np.array(x), np.array(e), self.f_desired.copy(), f)
+        return LawOutput(u, x_d, x, e, self._fd, fl)
 
 
 class ForceInnerVelocity(ForceLaw):
@@ -252,8 +255,7 @@ class ForceInnerVelocity(ForceLaw):
         self._s = self.s.tolist()
 
     def compute(self, m: Measurement) -> LawOutput:
-        f = self._force(m)
-        fl = f.tolist()
+        fl = self._force(m)
         x_d = components(self.reference, m.t)[0]
         q, qd, x, J, bias = self._task_state(m)
         e = [a - b for a, b in zip(x_d, x)]
@@ -265,4 +267,4 @@ class ForceInnerVelocity(ForceLaw):
         v = mat_vec(J, qd)
         a = [s[i] * sf + position_term[i] - s[i] * sp - kd[i] * v[i] for i in range(3)]
         u = self._inner(q, qd, J, bias, a, fl)
-        return LawOutput(u, np.array(x_d), np.array(x), np.array(e), self.f_desired.copy(), f)
+        return LawOutput(u, x_d, x, e, self._fd, fl)

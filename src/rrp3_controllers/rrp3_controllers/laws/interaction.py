@@ -26,7 +26,7 @@ import numpy as np
 from .. import validation as v
 from .base import LawOutput, Measurement
 from ..trajectory import components
-from .force import MAX_DT, inner_motion_loop, measured_force
+from .force import MAX_DT, force_floats, inner_motion_loop
 from .task import TaskSpaceLaw, diagonal_gains, mat_vec
 
 
@@ -60,8 +60,7 @@ class Impedance(TaskSpaceLaw):
 
     def compute(self, m: Measurement) -> LawOutput:
         # On floats, as the force laws (see task.py).
-        f = measured_force(self.name, m)
-        fl = f.tolist()
+        fl = force_floats(self.name, m)
         x_d, xd_d, xdd_d = components(self.reference, m.t)
         q, qd, x, J, bias = self._task_state(m)
         v, md, kd, kp = mat_vec(J, qd), self._md, self._kd, self._kp
@@ -69,7 +68,7 @@ class Impedance(TaskSpaceLaw):
         xdd = [xdd_d[i] + (kd[i] * (xd_d[i] - v[i]) + kp[i] * e[i] + fl[i]) / md[i]
                for i in range(3)]
         u = inner_motion_loop(self.robot, self._dynamics, q, qd, J, bias, xdd, fl)
-        return LawOutput(u, np.array(x_d), np.array(x), np.array(e), None, f)
+        return LawOutput(u, x_d, x, e, None, fl)
 
 
 class Admittance(TaskSpaceLaw):
@@ -128,8 +127,7 @@ class Admittance(TaskSpaceLaw):
 
     def compute(self, m: Measurement) -> LawOutput:
         # On floats, as the force laws (see task.py).
-        f = measured_force(self.name, m)
-        fl = f.tolist()
+        fl = force_floats(self.name, m)
         x_d, xd_d, xdd_d = components(self.reference, m.t)
         md, kd, kp, z, zd = self._md, self._kd, self._kp, self._z, self._zd
         zdd = [(-fl[i] - kd[i] * zd[i] - kp[i] * z[i]) / md[i] for i in range(3)]
@@ -143,8 +141,7 @@ class Admittance(TaskSpaceLaw):
         xdd = [(xdd_d[i] - zdd[i]) + kdi[i] * ((xd_d[i] - zd[i]) - v[i])
                + ki[i] * ((x_d[i] - z[i]) - x[i]) for i in range(3)]
         u = inner_motion_loop(self.robot, self._dynamics, q, qd, J, bias, xdd, fl)
-        return LawOutput(u, np.array(x_d), np.array(x), np.array([x_d[i] - x[i] for i in range(3)]),
-                         None, f)
+        return LawOutput(u, x_d, x, [x_d[i] - x[i] for i in range(3)], None, fl)
 
 
 def unit_normal(constraint: np.ndarray, f_desired: np.ndarray) -> np.ndarray:
@@ -198,7 +195,7 @@ class HybridForceMotion(TaskSpaceLaw):
         self.force_kd = v.scalar('force_kd', force_kd, minimum=0.0)
         self.f_desired = v.vector('f_desired', f_desired, 3)
         self.constraint = v.vector('constraint_normal', constraint_normal, 3)
-        self._kp, self._kd = self.kp.tolist(), self.kd.tolist()
+        self._kp, self._kd, self._fd = self.kp.tolist(), self.kd.tolist(), tuple(self.f_desired.tolist())
         self._constraint_frame(self.f_desired)
 
     def _constraint_frame(self, f) -> None:
@@ -212,15 +209,15 @@ class HybridForceMotion(TaskSpaceLaw):
         f = v.vector('force reference', f, 3)
         self._constraint_frame(f)
         self.f_desired = f
+        self._fd = tuple(f.tolist())
 
     def compute(self, m: Measurement) -> LawOutput:
         # On floats, as the force laws (see task.py).
-        f = measured_force(self.name, m)
-        fl = f.tolist()
+        fl = force_floats(self.name, m)
         x_d, xd_d, xdd_d = components(self.reference, m.t)
         q, qd, x, J, bias = self._task_state(m)
         xd = mat_vec(J, qd)
-        n, P, kp, kd, fd = self._n, self._P, self._kp, self._kd, self.f_desired.tolist()
+        n, P, kp, kd, fd = self._n, self._P, self._kp, self._kd, self._fd
         motion = mat_vec(P, [xdd_d[i] + kd[i] * (xd_d[i] - xd[i]) + kp[i] * (x_d[i] - x[i])
                              for i in range(3)])
         force = (self.force_kp * sum((fl[i] - fd[i]) * n[i] for i in range(3))
@@ -229,6 +226,4 @@ class HybridForceMotion(TaskSpaceLaw):
                               [motion[i] + force * n[i] for i in range(3)], fl)
         px, nx = mat_vec(P, x_d), sum(n[i] * x[i] for i in range(3))
         reference = [px[i] + n[i] * nx for i in range(3)]
-        return LawOutput(u, np.array(reference), np.array(x),
-                         np.array([reference[i] - x[i] for i in range(3)]),
-                         self.f_desired.copy(), f)
+        return LawOutput(u, reference, x, [reference[i] - x[i] for i in range(3)], fd, fl)

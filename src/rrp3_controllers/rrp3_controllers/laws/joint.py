@@ -1,8 +1,6 @@
 """Joint-space laws: the report's sections 5.1 and 5.2."""
 from __future__ import annotations
 
-import numpy as np
-
 from .. import validation as v
 from ..trajectory import Constant, components
 from .base import JOINT, ControlLaw, LawOutput, Measurement
@@ -48,7 +46,7 @@ class JointPDGravity(_JointGainsLaw):
         e = [a - b for a, b in zip(q_d, q)]
         g = self._model(q)
         u = [g[i] + kp[i] * e[i] - kd[i] * qd[i] for i in range(len(q))]
-        return LawOutput(np.array(u), np.array(q_d), m.q, np.array(e))
+        return LawOutput(u, q_d, m.q, e)
 
 
 class JointInverseDynamics(_JointGainsLaw):
@@ -71,4 +69,4 @@ class JointInverseDynamics(_JointGainsLaw):
         e = [a - b for a, b in zip(q_d, q)]
         y = [qdd_d[i] + kd[i] * (qd_d[i] - qd[i]) + kp[i] * e[i] for i in range(len(q))]
         u = self._model(q, qd, y)
-        return LawOutput(np.array(u), np.array(q_d), m.q, np.array(e))
+        return LawOutput(u, q_d, m.q, e)

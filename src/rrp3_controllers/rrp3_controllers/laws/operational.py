@@ -6,8 +6,6 @@ equals the geometric J_P (see task.py).
 """
 from __future__ import annotations
 
-import numpy as np
-
 from ..trajectory import components
 from .base import LawOutput, Measurement
 from .task import TaskSpaceLaw, clip_effort, diagonal_gains, mat_vec, solve_components
@@ -48,7 +46,7 @@ class OperationalPDGravity(_TaskGainsLaw):
         q, qd, x, J, _ = self._task_state(m)
         e = [a - b for a, b in zip(x_d, x)]
         u = self._pd_gravity(q, qd, J, e, self._kp, self._kd)
-        return LawOutput(u, np.array(x_d), np.array(x), np.array(e))
+        return LawOutput(u, x_d, x, e)
 
 
 class OperationalInverseDynamics(_TaskGainsLaw):
@@ -78,4 +76,4 @@ class OperationalInverseDynamics(_TaskGainsLaw):
         y = solve_components(J, [xdd_d[i] + kd[i] * (xd_d[i] - v[i]) + kp[i] * e[i] - bias[i]
                                  for i in range(3)])
         u = self._dynamics(q, qd, y)
-        return LawOutput(clip_effort(self.robot, u), np.array(x_d), np.array(x), np.array(e))
+        return LawOutput(clip_effort(self.robot, u), x_d, x, e)

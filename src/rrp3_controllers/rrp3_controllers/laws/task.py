@@ -13,6 +13,7 @@ of the end-effector on the environment, its negative; the force laws convert.
 """
 from __future__ import annotations
 
+import math
 from typing import Optional
 
 import numpy as np
@@ -78,9 +79,25 @@ def solve_components(J: list, v: list) -> list:
         return [(c0 * x + (c * h - b * i) * y + (b * f - c * e) * z) * inv,
                 (c1 * x + (a * i - c * g) * y + (c * d - a * f) * z) * inv,
                 (c2 * x + (b * g - a * h) * y + (a * e - b * d) * z) * inv]
+    # Damped: y = (J J^T + lambda^2 I)^-1 v by Cholesky (the matrix is symmetric
+    # positive definite: lambda > 0 here), then J^T y; on floats, as the rest.
     lam = LAMBDA_MAX * (1.0 - w / W_DLS)
-    Jm = np.array(J).reshape(3, 3)
-    return (Jm.T @ np.linalg.solve(Jm @ Jm.T + (lam * lam) * np.eye(3), np.array(v))).tolist()
+    l2 = lam * lam
+    a00, a01, a02 = a * a + b * b + c * c + l2, a * d + b * e + c * f, a * g + b * h + c * i
+    a11, a12 = d * d + e * e + f * f + l2, d * g + e * h + f * i
+    a22 = g * g + h * h + i * i + l2
+    l00 = math.sqrt(a00)
+    l10, l20 = a01 / l00, a02 / l00
+    l11 = math.sqrt(a11 - l10 * l10)
+    l21 = (a12 - l20 * l10) / l11
+    l22 = math.sqrt(a22 - l20 * l20 - l21 * l21)
+    y0 = v[0] / l00                                  # L y' = v, then L^T y = y'
+    y1 = (v[1] - l10 * y0) / l11
+    y2 = (v[2] - l20 * y0 - l21 * y1) / l22
+    y2 = y2 / l22
+    y1 = (y1 - l21 * y2) / l11
+    y0 = (y0 - l10 * y1 - l20 * y2) / l00
+    return [a * y0 + d * y1 + g * y2, b * y0 + e * y1 + h * y2, c * y0 + f * y1 + i * y2]
 
 
 # 3-vectors and 3x3 matrices (9 numbers, row-major) on floats: the task-space
@@ -164,15 +181,14 @@ class TaskSpaceLaw(ControlLaw):
                 'steady error')
 
 
-def clip_effort(robot, u) -> np.ndarray:
-    """u clipped to the robot's effort limits [N m | N] (what the plant applies).
+def clip_effort(robot, u) -> list:
+    """u clipped to the robot's effort limits [N m | N] (what the plant applies), a list.
 
     With finite q, q', forces and gains every law's u is finite (the damped
     inverse has no division by zero); the node refuses to send a non-finite
     effort in any case.
     """
-    return np.array([m if x > m else (-m if x < -m else x)
-                     for x, m in zip(u, robot.effort_limit.tolist())])
+    return [m if x > m else (-m if x < -m else x) for x, m in zip(u, robot.effort_limit.tolist())]
 
 
 def diagonal_gains(name: str, value, positive: bool = False) -> np.ndarray:
