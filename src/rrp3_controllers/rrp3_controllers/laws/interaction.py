@@ -220,10 +220,11 @@ class HybridForceMotion(TaskSpaceLaw):
         n, P, kp, kd, fd = self._n, self._P, self._kp, self._kd, self._fd
         motion = mat_vec(P, [xdd_d[i] + kd[i] * (xd_d[i] - xd[i]) + kp[i] * (x_d[i] - x[i])
                              for i in range(3)])
-        force = (self.force_kp * sum((fl[i] - fd[i]) * n[i] for i in range(3))
-                 - self.force_kd * sum(xd[i] * n[i] for i in range(3)))
+        force = (self.force_kp * ((fl[0] - fd[0]) * n[0] + (fl[1] - fd[1]) * n[1]
+                                  + (fl[2] - fd[2]) * n[2])
+                 - self.force_kd * (xd[0] * n[0] + xd[1] * n[1] + xd[2] * n[2]))
         u = inner_motion_loop(self.robot, self._dynamics, q, qd, J, bias,
                               [motion[i] + force * n[i] for i in range(3)], fl)
-        px, nx = mat_vec(P, x_d), sum(n[i] * x[i] for i in range(3))
+        px, nx = mat_vec(P, x_d), n[0] * x[0] + n[1] * x[1] + n[2] * x[2]
         reference = [px[i] + n[i] * nx for i in range(3)]
         return LawOutput(u, reference, x, [reference[i] - x[i] for i in range(3)], fd, fl)
