@@ -223,19 +223,18 @@ class ControllerCore:
         if not all(map(math.isfinite, qs + qds)):
             self._reject('joint state', f'non-finite q = {qs}, qd = {qds}')
             return None
-        q, qd = np.array(qs), np.array(qds)
         t = sec + nanosec * 1e-9
         law = self.law
         if self.restart_trajectory:
             s = self.settings
-            law.set_reference(point_to_point(law.coordinates(q), s['target'], t,
+            law.set_reference(point_to_point(law.coordinates(np.array(qs)), s['target'], t,
                                              s['trajectory_duration']))
             self.restart_trajectory = False
-        out = law.compute(Measurement(t, q, qd, force))
+        out = law.compute(Measurement(t, qs, qds, force))     # q, qd as lists of floats
         effort = _doubles(out.effort)
         if not all(map(math.isfinite, effort)):
             self._say('nan', f'{law.name} produced a non-finite effort at t = {t:.4f} s '
-                      f'(q = {q.tolist()}); not sent', 'error')
+                      f'(q = {qs}); not sent', 'error')
             return None
         self.answered += 1
         joint = law.space == JOINT
@@ -254,4 +253,4 @@ class ControllerCore:
 
 def _doubles(x) -> array.array:
     """A law's output vector (a list, tuple or numpy array of floats) as array('d')."""
-    return array.array('d', x.tolist() if type(x) is np.ndarray else x)
+    return array.array('d', x) if type(x) is not np.ndarray else array.array('d', x.tolist())

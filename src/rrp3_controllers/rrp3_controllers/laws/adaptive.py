@@ -10,7 +10,7 @@ from rrp3_description.regressor import PARAMETERS_PER_LINK
 
 from .. import validation as v
 from ..trajectory import Constant, components
-from .base import JOINT, ControlLaw, LawOutput, Measurement
+from .base import JOINT, ControlLaw, LawOutput, Measurement, floats
 from .force import MAX_DT
 from .task import clip_effort
 
@@ -74,7 +74,7 @@ class Adaptive(ControlLaw):
         # Floats and the robot's 'regressor' kernel (C for the packaged robot);
         # numpy only for the products with the n x 10 n regressor.
         q_d, qd_d, qdd_d = components(self.reference, m.t)
-        q, qd, lam, n = m.q.tolist(), m.qd.tolist(), self._lam, self.robot.n
+        q, qd, lam, n = floats(m.q), floats(m.qd), self._lam, self.robot.n
         e = [a - b for a, b in zip(q_d, q)]
         ed = [a - b for a, b in zip(qd_d, qd)]
         qd_r = [qd_d[i] + lam[i] * e[i] for i in range(n)]
@@ -89,7 +89,7 @@ class Adaptive(ControlLaw):
         u = (Y @ self.estimate).tolist()
         kd, fv, fs = self._kd, self._viscous, self._coulomb
         effort = [u[i] + kd[i] * sigma[i] + (fv[i] * qd[i] + fs[i] * _sign(qd[i])) for i in range(n)]
-        return LawOutput(clip_effort(self.robot, effort), q_d, m.q, e,
+        return LawOutput(clip_effort(self.robot, effort), q_d, q, e,
                          parameter_estimate=self.estimate.copy())
 
 

@@ -22,12 +22,18 @@ class Measurement(NamedTuple):
     """What a law sees at one instant."""
 
     t: float                         #: s (the JointState stamp)
-    q: np.ndarray                    #: rad | m
-    qd: np.ndarray                   #: rad/s | m/s
+    q: Sequence[float]               #: rad | m: a list of floats (from the core) or an array
+    qd: Sequence[float]              #: rad/s | m/s, likewise
     force: Optional[Sequence[float]] = None
     """N, base frame: the force the environment exerts ON the end-effector
     (/ft_sensor/wrench; 3 floats, an array or a tuple), or None when no
     measurement has arrived."""
+
+
+def floats(x) -> list:
+    """A Measurement's q or qd as a list of floats: the list itself (what the
+    controller core passes; a law does not change it), or an array's tolist()."""
+    return x if type(x) is list else (x.tolist() if hasattr(x, 'tolist') else [float(v) for v in x])
 
 
 class LawOutput(NamedTuple):

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from .. import validation as v
 from ..trajectory import Constant, components
-from .base import JOINT, ControlLaw, LawOutput, Measurement
+from .base import JOINT, ControlLaw, LawOutput, Measurement, floats
 
 
 class _JointGainsLaw(ControlLaw):
@@ -42,11 +42,11 @@ class JointPDGravity(_JointGainsLaw):
 
     def compute(self, m: Measurement) -> LawOutput:
         q_d = components(self.reference, m.t)[0]
-        q, qd, kp, kd = m.q.tolist(), m.qd.tolist(), self._kp, self._kd
+        q, qd, kp, kd = floats(m.q), floats(m.qd), self._kp, self._kd
         e = [a - b for a, b in zip(q_d, q)]
         g = self._model(q)
         u = [g[i] + kp[i] * e[i] - kd[i] * qd[i] for i in range(len(q))]
-        return LawOutput(u, q_d, m.q, e)
+        return LawOutput(u, q_d, q, e)
 
 
 class JointInverseDynamics(_JointGainsLaw):
@@ -65,8 +65,8 @@ class JointInverseDynamics(_JointGainsLaw):
 
     def compute(self, m: Measurement) -> LawOutput:
         q_d, qd_d, qdd_d = components(self.reference, m.t)
-        q, qd, kp, kd = m.q.tolist(), m.qd.tolist(), self._kp, self._kd
+        q, qd, kp, kd = floats(m.q), floats(m.qd), self._kp, self._kd
         e = [a - b for a, b in zip(q_d, q)]
         y = [qdd_d[i] + kd[i] * (qd_d[i] - qd[i]) + kp[i] * e[i] for i in range(len(q))]
         u = self._model(q, qd, y)
-        return LawOutput(u, q_d, m.q, e)
+        return LawOutput(u, q_d, q, e)

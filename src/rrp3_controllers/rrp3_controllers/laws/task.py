@@ -22,7 +22,7 @@ from rrp3_description import UnreachableError
 
 from .. import validation as v
 from ..trajectory import Constant
-from .base import TASK, ControlLaw
+from .base import TASK, ControlLaw, floats
 
 #: Manipulability w = |det J_P| below which the inverse is damped (Nakamura &
 #: Hanafusa's variable damping, Siciliano sec. 3.7.3): lambda^2 = LAMBDA_MAX^2
@@ -154,7 +154,7 @@ class TaskSpaceLaw(ControlLaw):
 
     def _task_state(self, m) -> tuple:
         """(q, qd, p, J_P, Jdot_P qd) of a measurement as lists of floats."""
-        q, qd = m.q.tolist(), m.qd.tolist()
+        q, qd = floats(m.q), floats(m.qd)
         k = self._kinematics(q, qd)
         return q, qd, k[0:3], k[3:12], k[12:15]
 
