@@ -44,21 +44,23 @@ def simulated_robot(settings):
 
 
 def quaternion(T) -> tuple[float, float, float, float]:
-    """(x, y, z, w) of the rotation block of a 4x4 pose T (Shepperd's method)."""
-    r = T
-    tr = r[0][0] + r[1][1] + r[2][2]
+    """(x, y, z, w) of the rotation block of a pose T given row-major as a flat
+    sequence (T[0:4], T[4:8], T[8:12] its first three rows, as the fk kernel
+    returns it), by Shepperd's method."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = T[0], T[1], T[2], T[4], T[5], T[6], T[8], T[9], T[10]
+    tr = r00 + r11 + r22
     if tr > 0.0:
         s = 2.0 * math.sqrt(tr + 1.0)
-        w, x, y, z = 0.25 * s, (r[2][1] - r[1][2]) / s, (r[0][2] - r[2][0]) / s, (r[1][0] - r[0][1]) / s
-    elif r[0][0] > r[1][1] and r[0][0] > r[2][2]:
-        s = 2.0 * math.sqrt(1.0 + r[0][0] - r[1][1] - r[2][2])
-        w, x, y, z = (r[2][1] - r[1][2]) / s, 0.25 * s, (r[0][1] + r[1][0]) / s, (r[0][2] + r[2][0]) / s
-    elif r[1][1] > r[2][2]:
-        s = 2.0 * math.sqrt(1.0 + r[1][1] - r[0][0] - r[2][2])
-        w, x, y, z = (r[0][2] - r[2][0]) / s, (r[0][1] + r[1][0]) / s, 0.25 * s, (r[1][2] + r[2][1]) / s
+        w, x, y, z = 0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s
+    elif r00 > r11 and r00 > r22:
+        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
+        w, x, y, z = (r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s
+    elif r11 > r22:
+        s = 2.0 * math.sqrt(1.0 + r11 - r00 - r22)
+        w, x, y, z = (r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s
     else:
-        s = 2.0 * math.sqrt(1.0 + r[2][2] - r[0][0] - r[1][1])
-        w, x, y, z = (r[1][0] - r[0][1]) / s, (r[0][2] + r[2][0]) / s, (r[1][2] + r[2][1]) / s, 0.25 * s
+        s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
+        w, x, y, z = (r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s
     return float(x), float(y), float(z), float(w)
 
 
@@ -121,4 +123,4 @@ class SimulatorCore:
         T = self._fk(q)
         return Published(sec, nsec, array.array('d', q), array.array('d', qd),
                          array.array('d', u), f,
-                         (T[3], T[7], T[11]), quaternion((T[0:4], T[4:8], T[8:12])))
+                         (T[3], T[7], T[11]), quaternion(T))

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import array
 import math
+import operator
 from dataclasses import dataclass
 from typing import Optional
 
@@ -213,6 +214,8 @@ class Plant:
     def _stop(self, q: list, qd: list) -> None:
         """Inelastic joint stops, in place: project q onto the limits."""
         lo, hi = self._lo_list, self._hi_list
+        if all(map(operator.le, lo, q)) and all(map(operator.le, q, hi)):
+            return                          # inside the limits (the usual case)
         for i in range(len(q)):
             if q[i] < lo[i]:
                 q[i] = lo[i]
