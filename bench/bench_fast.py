@@ -2,15 +2,17 @@
 """Fast mode vs the lockstep ROS run, per shipped scenario; kernels vs Pinocchio.
 
     .venv/bin/python bench/bench_fast.py [--quick] [--duration S] [--skip-ros] [--keep DIR]
+                                         [--ros-repeats N]
 
-(a) For every shipped scenario, in one run and interleaved (fast, ROS, fast):
+(a) For every shipped scenario, in one run and interleaved (fast, ROS, fast, ROS):
     the lockstep ROS run (`rrp3_sim.experiment.run`: recorder, controller and
     simulator as three processes over Fast DDS, an isolated domain) and the
     fast mode (`rrp3_sim.fast.run`, one process). Steps/s of the ROS run =
     steps / (stamp of "reached end_time" - stamp of "controller answered;
     stepping") from the simulator's own log; of the fast run = steps / the
     wall time of its stepping and its bag (its `run` block), and without the
-    bag (`write_bag=False`, what a sweep runs). Best of the fast repeats.
+    bag (`write_bag=False`, what a sweep runs). The best of each side's two
+    repeats (--ros-repeats: the ROS side's).
     Target: fast (with its bag) >= 30x ROS for every scenario.
 (b) Per-call inverse and forward dynamics of the fast path (the generated
     one-state kernels on lists of floats, as the plant and the laws call
@@ -49,7 +51,8 @@ def _steps(out: Path) -> int:
     return round(float(doc['duration']) * 1000)
 
 
-def scenarios_table(tmp: Path, duration, skip_ros: bool, fast_repeats: int) -> dict:
+def scenarios_table(tmp: Path, duration, skip_ros: bool, fast_repeats: int,
+                    ros_repeats: int) -> dict:
     from rrp3_sim import experiment, fast
     from rrp3_sim.scenario import load_scenario, shipped_scenarios
     rows, out = [], {}
@@ -69,14 +72,19 @@ def scenarios_table(tmp: Path, duration, skip_ros: bool, fast_repeats: int) -> d
             shutil.rmtree(d)
             fast_nobag.append(fast.run(sc, d, write_bag=False, figures=False)['run']['steps_per_s'])
             shutil.rmtree(d)
-        fast_round(0)
-        ros = None
-        if not skip_ros:
-            d = tmp / f'{path.stem}.ros'
+        ros_runs = []
+
+        def ros_round(k):
+            d = tmp / f'{path.stem}.ros{k}'
             experiment.run(sc, d, analysis=False, quiet=True)
-            ros = ros_steps_per_s(d)
-        for k in range(1, fast_repeats):
-            fast_round(k)
+            ros_runs.append(ros_steps_per_s(d))
+        # Interleaved (fast, ROS, fast, ROS, ...): the best of each side's repeats.
+        for k in range(max(fast_repeats, 0 if skip_ros else ros_repeats)):
+            if k < fast_repeats:
+                fast_round(k)
+            if not skip_ros and k < ros_repeats:
+                ros_round(k)
+        ros = max((r for r in ros_runs if r is not None), default=None)
         fb, fn = max(fast_bag), max(fast_nobag)
         out[path.stem] = {'ros': ros, 'fast_bag': fb, 'fast': fn}
         rows.append([path.stem, fmt(ros), fmt(fb), fmt(fn),
@@ -128,6 +136,9 @@ def main() -> int:
     ap.add_argument('--duration', type=float, help='run every scenario this long [s sim]')
     ap.add_argument('--skip-ros', action='store_true', help='fast mode only')
     ap.add_argument('--keep', type=Path, help='keep the runs in this directory')
+    ap.add_argument('--ros-repeats', type=int, default=2,
+                    help='ROS runs per scenario, interleaved with the fast ones; the best '
+                    'counts, as for the fast side (default 2)')
     args = ap.parse_args()
     banner('bench_fast: fast mode vs lockstep ROS; per-call dynamics vs Pinocchio')
     from rrp3_description import load_robot
@@ -142,7 +153,7 @@ def main() -> int:
     tmp = args.keep or Path(tempfile.mkdtemp(prefix='bench_fast_'))
     tmp.mkdir(parents=True, exist_ok=True)
     try:
-        res = scenarios_table(tmp, duration, args.skip_ros, 2)
+        res = scenarios_table(tmp, duration, args.skip_ros, 2, args.ros_repeats)
     finally:
         if args.keep is None:
             shutil.rmtree(tmp, ignore_errors=True)
