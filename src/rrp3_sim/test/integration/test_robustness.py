@@ -163,6 +163,10 @@ def itf_topics():
     return SUITE_TOPICS
 
 
+# alone: four realtime nodes and a peer at once. Beside another multi-process
+# test under with-load both were starved (a CI run: this one passed its 240 s,
+# its neighbour's probe fell more than 30 s behind a 1 kHz stream).
+@pytest.mark.alone
 @pytest.mark.timeout(240)
 @pytest.mark.parametrize('node', ['controller', 'simulator'])
 def test_twenty_sigints_in_a_row_each_exit_cleanly(ros, node):
