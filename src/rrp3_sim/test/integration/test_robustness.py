@@ -164,7 +164,7 @@ def itf_topics():
 
 
 # alone: four realtime nodes and a peer at once. Beside another multi-process
-# test under with-load both were starved (a CI run: this one passed its 240 s,
+# test under with-load both were starved (a CI run: this one overran its 240 s,
 # its neighbour's probe fell more than 30 s behind a 1 kHz stream).
 @pytest.mark.alone
 @pytest.mark.timeout(240)
