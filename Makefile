@@ -31,8 +31,8 @@ model: setup
 # multi-process tests of src/rrp3_sim/test/integration, two at a time (each in
 # a ROS domain of its own; lockstep runs do not depend on timing). 3. The ones
 # marked `alone` (realtime timing: control beside busy loops, the watchdog,
-# the recorder keeping up; twenty SIGINTs to batches of four realtime nodes),
-# one at a time with nothing else running.
+# the recorder keeping up; twenty SIGINTs to batches of four realtime nodes; a
+# probe following two 1 kHz streams), one at a time with nothing else running.
 # TEST_JOBS=1 runs parts 1 and 2 one test at a time.
 TEST_JOBS ?= 2
 INTEGRATION := src/rrp3_sim/test/integration

@@ -97,6 +97,11 @@ def set_parameter(probe, name, value):
 
 
 # ---------------------------------------------------------------- motion laws
+# alone: its probe follows two 1 kHz streams (~/state and /ee_pose) of a
+# free-running lockstep run for ~7 s of sim time. Beside another multi-process
+# test under with-load it fell behind by more than its 30-60 s waits (two CI
+# runs in a row); on its own beside the busy loops it keeps up.
+@pytest.mark.alone
 def test_operational_pd_gravity_reaches_a_reachable_target(ros):
     target = np.array([0.45, -0.30, 0.20])
     ROBOT.ik(target)                         # reachable: raises UnreachableError otherwise
