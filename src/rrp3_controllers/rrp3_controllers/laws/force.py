@@ -33,7 +33,7 @@ import numpy as np
 
 from .. import validation as v
 from ..trajectory import components
-from .base import LawOutput, Measurement
+from .base import LawOutput, Measurement, floats
 from .task import (TaskSpaceLaw, clip_effort, diagonal_gains, mat_t_vec, mat_vec,
                    solve_components)
 
@@ -44,17 +44,12 @@ INTEGRAL_LIMIT = 0.1
 MAX_DT = 0.05
 
 
-def measured_force(law: str, m: Measurement) -> np.ndarray:
-    """m.force [N, base frame, sensor convention]; ValueError naming the law if absent."""
-    return np.array(force_floats(law, m))
-
-
 def force_floats(law: str, m: Measurement) -> list:
-    """:func:`measured_force` as a list of floats (what the laws compute with)."""
-    f = m.force
-    if f is None:
+    """m.force [N, base frame, sensor convention] as a list of floats (what the
+    laws compute with); ValueError naming the law if absent."""
+    if m.force is None:
         raise ValueError(f'{law} needs a force measurement (Measurement.force)')
-    return f.tolist() if type(f) is np.ndarray else [float(f[0]), float(f[1]), float(f[2])]
+    return floats(m.force)
 
 
 def inner_motion_loop(robot, dynamics, q: list, qd: list, J: list, bias: list, xdd: list,
