@@ -311,6 +311,61 @@ def _direct_writer(w):
             return
         ch = np.asarray(channels, dtype=np.int64)
         size = np.fromiter(map(len, raws), dtype=np.int64, count=n) + 31    # head + data
+
+        def put(buf, j: int, stop: int) -> None:
+            m = stop - j
+            heads = np.empty(m, dtype=heads_dtype)
+            heads['op'] = opcode
+            heads['len'] = size[j:stop] - 9
+            heads['channel'] = ch[j:stop]
+            heads['seq'] = np.arange(seq0 + 1 + j, seq0 + 1 + stop)
+            heads['log'] = heads['publish'] = tt[j:stop]
+            pieces: list = [None] * (2 * m)
+            pieces[0::2] = np.frombuffer(heads.tobytes(), dtype='V31').tolist()  # m heads
+            pieces[1::2] = raws[j:stop]
+            buf.write(b''.join(pieces))
+        chunked(ch, tt, size, put)
+
+    def rows(channels: list, seq0: int, times, payloads: list) -> None:
+        """many() of n rows of k messages: row i is, for each c in order, the
+        message payloads[c][i] (payloads[c]: an n x size uint8 array, one
+        channel's messages of one length) on channels[c] at log time
+        times[i], sequence numbers counting on from seq0 row by row. The
+        same bytes as many(), built as one array: no object per message."""
+        n, k = len(times), len(channels)
+        if n == 0 or k == 0:
+            return
+        tt = np.asarray(times, dtype=np.int64)
+        if int(tt.min()) < 0 or seq0 + n * k >= 2**32:      # many() decides
+            many([c for _ in range(n) for c in channels], seq0, np.repeat(tt, k).tolist(),
+                 [bytes(p[i]) for i in range(n) for p in payloads])
+            return
+        rec = [31 + p.shape[1] for p in payloads]           # record sizes: head + data
+        mat = np.empty((n, sum(rec)), dtype=np.uint8)
+        o = 0
+        for c, (cid, p) in enumerate(zip(channels, payloads)):
+            heads = np.empty(n, dtype=heads_dtype)
+            heads['op'] = opcode
+            heads['len'] = rec[c] - 9
+            heads['channel'] = cid
+            heads['seq'] = np.arange(n, dtype=np.int64) * k + (seq0 + 1 + c)
+            heads['log'] = heads['publish'] = tt
+            mat[:, o:o + 31] = heads.view(np.uint8).reshape(n, 31)
+            mat[:, o + 31:o + rec[c]] = p
+            o += rec[c]
+        flat = mat.reshape(-1)
+        size = np.tile(np.asarray(rec, dtype=np.int64), n)
+        ends = np.cumsum(size)
+
+        def put(buf, j: int, stop: int) -> None:
+            buf.write(flat[int(ends[j] - size[j]):int(ends[stop - 1])].data)
+        chunked(np.tile(np.asarray(channels, dtype=np.int64), n), np.repeat(tt, k), size, put)
+
+    def chunked(ch: np.ndarray, tt: np.ndarray, size: np.ndarray, put) -> None:
+        """The chunks, indexes and statistics of messages on channels ch at
+        log times tt with records of ``size`` bytes (head + data), in order;
+        put(buf, j, stop) writes the records j..stop-1 into a chunk's buffer."""
+        n = len(size)
         ends = np.cumsum(size)                      # offsets from the first message's start
         j = 0
         while j < n:
@@ -322,17 +377,7 @@ def _direct_writer(w):
             seg = slice(j, stop)
             m = stop - j
             starts = ends[seg] - size[seg] + (pos0 - base)          # in the chunk's buffer
-            heads = np.empty(m, dtype=heads_dtype)
-            heads['op'] = opcode
-            heads['len'] = size[seg] - 9
-            heads['channel'] = ch[seg]
-            heads['seq'] = np.arange(seq0 + 1 + j, seq0 + 1 + stop)
-            heads['log'] = heads['publish'] = tt[seg]
-            hb = heads.tobytes()
-            pieces: list = [None] * (2 * m)
-            pieces[0::2] = np.frombuffer(hb, dtype='V31').tolist()     # m heads of 31 bytes
-            pieces[1::2] = raws[j:stop]
-            buf.write(b''.join(pieces))
+            put(buf, j, stop)
             chs, ts = ch[seg], tt[seg]
             ids, first = np.unique(chs, return_index=True)
             indices = c.message_indices
@@ -361,6 +406,7 @@ def _direct_writer(w):
                 finalize()
             j = stop
     direct.many = many
+    direct.rows = rows
     return direct
 
 
@@ -399,6 +445,15 @@ class _Mcap:
         else:
             for k in range(len(raws)):
                 self.write(channels[k], seq0 + 1 + k, times[k], raws[k])
+
+    def write_rows(self, channels: list, seq0: int, times, payloads: list) -> None:
+        """_direct_writer's rows(): n rows of one message per channel, in order."""
+        if self._direct is not None:
+            self._direct.rows(channels, seq0, times, payloads)
+        else:
+            self.write_many([c for _ in range(len(times)) for c in channels], seq0,
+                            np.repeat(np.asarray(times, dtype=np.int64), len(channels)).tolist(),
+                            [bytes(p[i]) for i in range(len(times)) for p in payloads])
 
     def close(self, metadata: dict, text: str) -> None:
         """text: dump_yaml(metadata)."""
@@ -584,6 +639,46 @@ class BagWriter:
             k = nxt + 1
         if bad is not None:
             self.write_ordered(topics[bad], times[bad], raws[bad])    # raises, saying why
+
+    def write_ordered_rows(self, topics: Sequence[str], times, payloads: Sequence) -> None:
+        """write_ordered_many of n rows: row i is, for each c in order, the
+        message payloads[c][i] of topics[c] at log time times[i]; payloads[c]
+        is an n x size uint8 array (a topic's messages, all of one length).
+        The same file; the rows after the first are written at once, as one
+        array (MCAP), when the topics are distinct and ready; otherwise, and
+        for sqlite3, through write_ordered_many."""
+        k, n = len(topics), len(times)
+        if len(payloads) != k or any(len(p) != n for p in payloads):
+            raise ValueError(f'{k} topics, {len(payloads)} payload arrays of '
+                             f'{sorted({len(p) for p in payloads})} rows, {n} times')
+        if n == 0 or k == 0:
+            return
+        tt = np.asarray(times, dtype=np.int64)
+
+        def expanded(a: int) -> tuple:
+            return ([t for _ in range(a, n) for t in topics], np.repeat(tt[a:], k).tolist(),
+                    [bytes(p[i]) for i in range(a, n) for p in payloads])
+        fast = (hasattr(self._store, 'write_rows') and len(set(topics)) == k
+                and not self._pending and (self._last is None or int(tt[0]) >= self._last)
+                and (n == 1 or bool(np.all(np.diff(tt) >= 0))))
+        if not fast:
+            self.write_ordered_many(*expanded(0))
+            return
+        for t, p in zip(topics, payloads):      # the first row: channels, QoS, trimming
+            self.write_ordered(t, int(tt[0]), bytes(p[0]))
+        if n == 1:
+            return
+        if not all(self._ready(t) and not self._topics[t].trim for t in topics):
+            self.write_ordered_many(*expanded(1))
+            return
+        for t in topics:
+            self.written[t] += n - 1
+            self._counts[t] += n - 1
+        self._store.write_rows([self._topics[t].channel for t in topics], self._seq, tt[1:],
+                               [p[1:] for p in payloads])
+        self._seq += (n - 1) * k
+        self._last = self._end = int(tt[-1])
+        self._newest = max(self._newest, self._last)
 
     def _ready(self, topic: str) -> bool:
         """Nothing left to do for the topic's next message but to write it."""

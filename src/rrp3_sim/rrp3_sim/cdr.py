@@ -99,6 +99,12 @@ class Layout:
 
     def encode(self, columns: dict) -> list[bytes]:
         """One CDR buffer per message; columns: field name -> N values (or N x n)."""
+        rows = self.encode_rows(columns)
+        # One bytes object per record: a void view's tolist() (no slicing per message).
+        return np.frombuffer(rows.tobytes(), dtype=f'V{rows.shape[1]}').tolist() if len(rows) else []
+
+    def encode_rows(self, columns: dict) -> np.ndarray:
+        """The N messages of encode() as an N x size uint8 array (row i: message i's CDR)."""
         sizes = {len(v) for v in columns.values()}
         if len(sizes) != 1:
             raise ValueError(f'columns of different lengths {sorted(sizes)}')
@@ -112,5 +118,4 @@ class Layout:
             rec[k] = np.frombuffer(c, dtype=dt.fields[k][0])[0] if isinstance(c, bytes) else c
         for k, col in columns.items():
             rec[k] = col
-        # One bytes object per record: a void view's tolist() (no slicing per message).
-        return np.frombuffer(rec.tobytes(), dtype=f'V{dt.itemsize}').tolist() if n else []
+        return rec.view(np.uint8).reshape(n, dt.itemsize)

@@ -163,52 +163,60 @@ def _rows(col: list) -> np.ndarray:
                        count=len(col) * width).reshape(len(col), width)
 
 
-def _encoded(run: Lockstep, topic: str, stamps: Optional[tuple] = None) -> list:
+def _encoded(run: Lockstep, topic: str, stamps: Optional[tuple] = None, rows: bool = False):
     """The CDR messages of one topic, in step order (answered steps only for
-    the controller's topics), as the nodes serialise them. ``stamps``:
-    _stamps(run.states), when the caller has it already."""
+    the controller's topics), as the nodes serialise them: a list of bytes,
+    or with ``rows`` an N x size uint8 array (row i: message i), None when
+    the topic's messages differ in length. ``stamps``: _stamps(run.states),
+    when the caller has it already."""
     states = run.states
     if topic in ANSWER_TOPICS:
-        return _answer_messages(topic, [a for a in run.answers if a is not None])
+        return _answer_messages(topic, [a for a in run.answers if a is not None], rows)
     sec, nsec = _stamps(states) if stamps is None else stamps
+    encode = Layout.encode_rows if rows else Layout.encode
     if topic == itf.JOINT_STATES:
         lay = (Layout().header('').strings('name', run.joint_names)
                .float64_sequence('position', 3).float64_sequence('velocity', 3)
                .float64_sequence('effort', 3))
-        return lay.encode({'stamp.sec': sec, 'stamp.nanosec': nsec,
+        return encode(lay, {'stamp.sec': sec, 'stamp.nanosec': nsec,
                            'position': _rows([s.position for s in states]),
                            'velocity': _rows([s.velocity for s in states]),
                            'effort': _rows([s.effort for s in states])})
     if topic == itf.WRENCH:
         lay = Layout().header(itf.BASE_FRAME).float64('force', 3).float64('torque', 3)
-        return lay.encode({'stamp.sec': sec, 'stamp.nanosec': nsec,
+        return encode(lay, {'stamp.sec': sec, 'stamp.nanosec': nsec,
                            'force': _rows([s.force for s in states]),
                            'torque': np.zeros((len(states), 3))})
     if topic == itf.EE_POSE:
         lay = Layout().header(itf.BASE_FRAME).float64('position', 3).float64('orientation', 4)
-        return lay.encode({'stamp.sec': sec, 'stamp.nanosec': nsec,
+        return encode(lay, {'stamp.sec': sec, 'stamp.nanosec': nsec,
                            'position': _rows([s.ee_position for s in states]),
                            'orientation': _rows([s.ee_orientation for s in states])})
     if topic == itf.CLOCK:
-        return Layout().time('clock').encode({'clock.sec': sec, 'clock.nanosec': nsec})
+        return encode(Layout().time('clock'), {'clock.sec': sec, 'clock.nanosec': nsec})
     raise FastRunError(f'{topic}: not a topic of the suite')
 
 
-def _answer_messages(topic: str, got: list) -> list:
+def _answer_messages(topic: str, got: list, rows: bool = False):
     if not got:
-        return []
+        return np.zeros((0, 0), dtype=np.uint8) if rows else []
+    encode = Layout.encode_rows if rows else Layout.encode
     if topic == itf.EFFORT_COMMANDS:
         # The tag's length changes with the digits of the seconds: one layout per length.
         raws: list = [None] * len(got)
         by_len: dict = {}
         for j, a in enumerate(got):
             by_len.setdefault(len(a.tag), []).append(j)
+        if rows and len(by_len) > 1:
+            return None                     # messages of different lengths: no rows
         for length, idx in by_len.items():
             lay = (Layout().uint32('layout.dim.count', 1).string_of_length('label', length)
                    .uint32('size', 3).uint32('stride', 3).uint32('data_offset', 0)
                    .float64_sequence('data', 3))
-            enc = lay.encode({'label': [got[j].tag.encode() for j in idx],
-                              'data': _rows([got[j].effort for j in idx])})
+            enc = encode(lay, {'label': [got[j].tag.encode() for j in idx],
+                               'data': _rows([got[j].effort for j in idx])})
+            if rows:
+                return enc                  # one length: every message, in order
             for j, r in zip(idx, enc):
                 raws[j] = r
         return raws
@@ -224,7 +232,7 @@ def _answer_messages(topic: str, got: list) -> list:
     n_pe = len(a0.parameter_estimate)      # constant over a run (0: not an adaptive law)
     lay = (lay.float64_sequence('parameter_estimate', n_pe) if n_pe
            else lay.uint32('parameter_estimate.count', 0))
-    return lay.encode({
+    return encode(lay, {
         'stamp.sec': sec, 'stamp.nanosec': nsec,
         'reference': _rows([a.reference for a in got]),
         'measurement': _rows([a.measurement for a in got]),
@@ -271,9 +279,14 @@ def record_bag(path: Path, run: Lockstep, topics, recorder: Optional[dict] = Non
                  'bag': str(path), 'topics': list(topics)})
     order = rec['topics']                    # the recorder's topics, in its order
     stamps = _stamps(run.states)
-    raws = {t: _encoded(run, t, stamps) for t in order}
     state_topics = [t for t in order if t not in ANSWER_TOPICS]
     answer_topics = [t for t in order if t in ANSWER_TOPICS]
+    rows = None
+    if all(a is not None for a in run.answers):
+        # Every step answered: a row per step, its topics' messages in log order.
+        rows = {t: _encoded(run, t, stamps, rows=True) for t in order}
+        if any(r is None for r in rows.values()):
+            rows = None                     # a topic's messages differ in length
     qos = [discovered_qos()]
     bag = BagWriter(path, rec['storage'], False, rec['compression'], rec['reorder_window_ns'],
                     qos_of=lambda topic: qos)
@@ -281,7 +294,13 @@ def record_bag(path: Path, run: Lockstep, topics, recorder: Optional[dict] = Non
         for t in order:
             bag.add_topic(t, SUITE_TOPICS[t])
         # Log times never decrease: no reorder queue, the whole bag in one call.
-        bag.write_ordered_many(*_in_log_order(run, state_topics, answer_topics, raws))
+        if rows is not None:
+            step_topics = state_topics + answer_topics
+            bag.write_ordered_rows(step_topics, stamps[0] * 1_000_000_000 + stamps[1],
+                                   [rows[t] for t in step_topics])
+        else:
+            raws = {t: _encoded(run, t, stamps) for t in order}
+            bag.write_ordered_many(*_in_log_order(run, state_topics, answer_topics, raws))
     finally:
         bag.close()
     return dict(bag.written)

@@ -309,6 +309,61 @@ def test_write_ordered_many_writes_the_file_write_ordered_writes(tmp_path, stora
     assert w.written['/a'] == 2 and read_bag(tmp_path / 'late' / 'bag').count('/a') == 2
 
 
+@pytest.mark.parametrize('storage,compression',
+                         [('mcap', 'none'), ('mcap', 'zstd'), ('sqlite3', 'none')])
+def test_write_ordered_rows_writes_the_file_write_ordered_writes(tmp_path, storage, compression):
+    """The fast mode's row path (a row per step, a message per topic, each
+    topic's messages one uint8 array): the same file as one write_ordered
+    per message, byte for byte (MCAP), over several chunks, with equal log
+    times in a row and a topic written before; rows out of order are
+    refused as write_ordered_many refuses them."""
+    ts = typestore()
+    F64 = ts.types['std_msgs/msg/Float64MultiArray']
+    layout = ts.types['std_msgs/msg/MultiArrayLayout']([], 0)
+    rng = np.random.default_rng(7)
+    n, widths = 9000, (3, 17, 1)                     # ~2.6 MB: several chunks
+    topics = ['/a', '/b', '/c']
+    payloads = []
+    for w in widths:
+        raws = [ts.serialize_cdr(F64(layout, rng.normal(size=w)), 'std_msgs/msg/Float64MultiArray')
+                for _ in range(n)]
+        payloads.append(np.frombuffer(b''.join(raws), dtype=np.uint8).reshape(n, -1))
+    times = 10**9 + 1_000_000 * (np.arange(n) // 2)     # two rows per log time
+
+    def write(d, rows):
+        w = BagWriter(d, storage, compression=compression, qos_of=lambda topic: [_RELIABLE_QOS])
+        for topic in topics + ['/none']:
+            w.add_topic(topic, 'std_msgs/msg/Float64MultiArray')
+        w.write_ordered('/a', 10**9, bytes(payloads[0][0]))
+        if rows:
+            w.write_ordered_rows(topics, times[:1], [p[:1] for p in payloads])  # two calls
+            w.write_ordered_rows(topics, times[1:], [p[1:] for p in payloads])
+        else:
+            for i in range(n):
+                for t, p in zip(topics, payloads):
+                    w.write_ordered(t, int(times[i]), bytes(p[i]))
+        w.close()
+        files = sorted(p for p in d.iterdir() if p.name != 'metadata.yaml')
+        data = ([p.read_bytes() for p in files] if storage == 'mcap'
+                else [(c, t, bytes(raw)) for c, t, raw in _raw_messages(d)])
+        return data, (d / 'metadata.yaml').read_text(), w.written
+    one, rows = write(tmp_path / 'one' / 'bag', False), write(tmp_path / 'rows' / 'bag', True)
+    assert one == rows
+    assert rows[2] == {'/a': n + 1, '/b': n, '/c': n, '/none': 0}
+    if storage == 'mcap':
+        _, summary, _ = check_mcap(tmp_path / 'rows' / 'bag' / 'bag_0.mcap')
+        assert len(summary.chunk_indexes) > 1
+    w = BagWriter(tmp_path / 'late' / 'bag', storage)
+    w.add_topic('/a', 'std_msgs/msg/Float64MultiArray')
+    p = payloads[0][:3]
+    with pytest.raises(BagError, match='log time 9 ns before 11 ns'):
+        w.write_ordered_rows(['/a'], [10, 11, 9], [p])
+    with pytest.raises(ValueError, match='1 topics, 1 payload arrays of \\[3\\] rows, 2 times'):
+        w.write_ordered_rows(['/a'], [12, 13], [p])
+    w.close()
+    assert w.written['/a'] == 2 and read_bag(tmp_path / 'late' / 'bag').count('/a') == 2
+
+
 def _raw_messages(bag_dir):
     """(connection id, log time, raw) of every message of a bag, in file order."""
     from rosbags.rosbag2 import Reader

@@ -6,6 +6,7 @@ import json
 import subprocess
 
 import numpy as np
+import pytest
 import yaml
 
 from rrp3_sim import fast
@@ -211,3 +212,27 @@ def test_messages_are_in_the_recorders_order_with_and_without_unanswered_steps(t
         got = list(zip(*fast._in_log_order(r, st, at, raws)))
         assert got == expected(r, raws)
         assert len(got) == len(run.states) * 5 - 2 * len(drop)
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_the_row_path_and_the_message_path_write_the_same_bag(tmp_path, monkeypatch, storage):
+    """record_bag writes a run whose every step is answered as rows (one
+    array per topic); without rows (a topic's messages of different lengths,
+    or an unanswered step) message by message. Both give the same files,
+    byte for byte; the rows are each topic's messages as bytes."""
+    sc = _scenario(tmp_path, '14_hybrid_force_motion', duration=0.6)
+    run = fast.simulate(sc)
+    rec = {**sc.recorder, 'storage': storage}
+    for t in sc.record:
+        rows = fast._encoded(run, t, rows=True)
+        assert rows is not None and [bytes(r) for r in rows] == fast._encoded(run, t), t
+    fast.record_bag(tmp_path / 'rows' / 'bag', run, sc.record, rec)
+    encoded = fast._encoded
+    monkeypatch.setattr(fast, '_encoded', lambda r, t, stamps=None, rows=False:
+                        None if rows else encoded(r, t, stamps))
+    fast.record_bag(tmp_path / 'messages' / 'bag', run, sc.record, rec)
+
+    def files(d):
+        return {p.name: p.read_bytes() for p in sorted(d.iterdir())}
+    assert files(tmp_path / 'rows' / 'bag') == files(tmp_path / 'messages' / 'bag')
+    assert read_bag(tmp_path / 'rows' / 'bag').count('/joint_states') == 601
