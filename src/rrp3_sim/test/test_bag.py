@@ -309,14 +309,20 @@ def test_write_ordered_many_writes_the_file_write_ordered_writes(tmp_path, stora
     assert w.written['/a'] == 2 and read_bag(tmp_path / 'late' / 'bag').count('/a') == 2
 
 
-@pytest.mark.parametrize('storage,compression',
-                         [('mcap', 'none'), ('mcap', 'zstd'), ('sqlite3', 'none')])
-def test_write_ordered_rows_writes_the_file_write_ordered_writes(tmp_path, storage, compression):
+@pytest.mark.parametrize('storage,compression,direct',
+                         [('mcap', 'none', True), ('mcap', 'zstd', True), ('mcap', 'none', False),
+                          ('sqlite3', 'none', True)])
+def test_write_ordered_rows_writes_the_file_write_ordered_writes(tmp_path, monkeypatch, storage,
+                                                                 compression, direct):
     """The fast mode's row path (a row per step, a message per topic, each
     topic's messages one uint8 array): the same file as one write_ordered
-    per message, byte for byte (MCAP), over several chunks, with equal log
-    times in a row and a topic written before; rows out of order are
-    refused as write_ordered_many refuses them."""
+    per message, byte for byte (MCAP; also without the direct path, through
+    mcap's add_message), over several chunks, with equal log times in a row
+    and a topic written before; rows out of order are refused as
+    write_ordered_many refuses them."""
+    import rrp3_sim.bag as bagmod
+    if not direct:
+        monkeypatch.setattr(bagmod, '_direct_writer', lambda w: None)
     ts = typestore()
     F64 = ts.types['std_msgs/msg/Float64MultiArray']
     layout = ts.types['std_msgs/msg/MultiArrayLayout']([], 0)
