@@ -25,6 +25,21 @@ def wait_sim_time(probe, box, t, timeout):
     probe.wait_for(lambda: box and stamp_s(box[-1]) >= t, timeout, f'sim time {t} s')
 
 
+def without_copies_of_state_0(items: list, key) -> list:
+    """items with the leading copies of the t = 0 item dropped, after checking
+    that they are copies (key(item): what must be equal). The lockstep start
+    publishes state 0 every 0.25 s until a controller answers it (README,
+    "Lockstep protocol"), so how many copies of it a listener hears (and how
+    many answers a slow first answer draws) depends on start-up timing;
+    every later state is published, and answered, once."""
+    copies = 0
+    while copies + 1 < len(items) and stamp_s(items[copies + 1]) == 0.0:
+        copies += 1
+    assert [key(x) for x in items[1:copies + 1]] == [key(items[0])] * copies, \
+        'a copy of state 0 (or of its answer) differs from the first'
+    return items[copies:]
+
+
 def test_pd_gravity_converges_to_q_desired(ros):
     q_des = [0.6, -0.05, 0.4]
     probe = ros.probe()
@@ -58,7 +73,8 @@ def test_inverse_dynamics_tracks_a_quintic_in_lockstep(ros):
     ros.start('simulator', 'simulator', params={'mode': 'lockstep', 'initial_positions': q0})
     probe.wait_for(lambda: states and stamp_s(states[-1]) >= 2.5, 60, '2.5 s of sim time')
     with probe.lock:
-        got = list(states)
+        got = without_copies_of_state_0(list(states), lambda s: (
+            tuple(s.reference), tuple(s.measurement), tuple(s.error), tuple(s.effort)))
     t = np.array([stamp_s(s) for s in got])
     err = np.array([s.error for s in got])
     ref = np.array([s.reference for s in got])
@@ -80,9 +96,12 @@ def _lockstep_run(ros, n):
         'mode': 'lockstep', 'initial_positions': [0.2, -0.1, 0.3],
         'expected_subscribers': probe.expected_subscribers(SIMULATOR_LISTENERS)})
     ctl = ros.start('controller', 'controller', params={'q_desired': [0.7, -0.2, -0.4]})
-    probe.wait_for(lambda: len(box) >= n, 60, f'{n} joint states')
+    # The state of step n - 1 (every one before it has arrived: reliable, in order).
+    probe.wait_for_message(box, lambda m: m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+                           >= (n - 1) * 1_000_000, 60, f'{n} joint states')
     with probe.lock:
-        msgs = list(box[:n])
+        msgs = without_copies_of_state_0(list(box), lambda m: (
+            tuple(m.position), tuple(m.velocity), tuple(m.effort)))[:n]
     ctl.stop()
     sim.stop()
     probe.msgs[itf.JOINT_STATES] = []
