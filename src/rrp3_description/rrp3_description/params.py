@@ -25,6 +25,12 @@ __all__ = [
 
 JointType = Literal["revolute", "prismatic"]
 
+#: The YAML loader of robot.yaml: libyaml's when PyYAML has it (~9x faster
+#: to parse than the pure-Python one; the same tree: the constructor and the
+#: resolver are PyYAML's in both, tested). A node, a fast run and the analysis
+#: each load a robot, a sweep does so for every run.
+YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 
 @dataclass(frozen=True)
 class DHRow:
@@ -129,7 +135,7 @@ def load_params(path: str | Path) -> RobotParams:
     except OSError as exc:
         raise RobotDescriptionError(f"{path}: cannot read the file: {exc.strerror or exc}") from exc
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=YAML_LOADER)
     except yaml.YAMLError as exc:
         raise RobotDescriptionError(f"{path}: not valid YAML: {exc}") from exc
     return params_from_dict(data, source=str(path))

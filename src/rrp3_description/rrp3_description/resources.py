@@ -81,13 +81,14 @@ def load_parameter_defaults(package: str, filename: str) -> dict:
 
     import yaml
 
+    from .params import YAML_LOADER
     path = share_file(package, 'config', filename)
     stamp = path.stat().st_mtime_ns
     hit = _DEFAULTS.get((package, filename))
     if hit is not None and hit[0] == path and hit[1] == stamp:
         return copy.deepcopy(hit[2])
     with open(path, encoding='utf-8') as f:
-        doc = yaml.load(f, Loader=getattr(yaml, 'CSafeLoader', yaml.SafeLoader)) or {}
+        doc = yaml.load(f, Loader=YAML_LOADER) or {}
     try:
         params = doc['/**']['ros__parameters']
     except (KeyError, TypeError):

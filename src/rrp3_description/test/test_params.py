@@ -117,6 +117,25 @@ def test_motor_and_friction_blocks_are_optional(packaged_data, write_yaml):
     assert p.joints[0].motor.gear_ratio == 0.0 and p.joints[2].friction.coulomb == 0.0
 
 
+def test_robot_yaml_parses_to_the_same_tree_with_libyaml_and_pure_python():
+    """load_params parses with libyaml when PyYAML has it: the packaged robot
+    and every fixture robot give the tree (every float bit for bit) that the
+    pure-Python loader gives."""
+    from pathlib import Path
+
+    import yaml
+    from rrp3_description import params as P
+    from rrp3_description.paths import packaged_robot_yaml
+    assert P.YAML_LOADER is getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    files = [packaged_robot_yaml(), *sorted((Path(__file__).parent / "fixtures").glob("*.yaml"))]
+    assert len(files) == 3
+    for f in files:
+        text = f.read_text(encoding="utf-8")
+        pure = yaml.load(text, Loader=yaml.SafeLoader)
+        assert isinstance(pure, dict) and pure["joints"], f
+        assert repr(yaml.load(text, Loader=P.YAML_LOADER)) == repr(pure), f
+
+
 def test_unreadable_and_invalid_files(tmp_path):
     with pytest.raises(RobotDescriptionError, match="cannot read"):
         load_params(tmp_path / "absent.yaml")

@@ -29,6 +29,7 @@ from typing import Optional
 import yaml
 
 from rrp3_controllers.validation import ParameterValueError
+from rrp3_description.params import YAML_LOADER
 from rrp3_description.resources import flatten, load_parameter_defaults, unflatten
 
 from .bag import SUITE_TOPICS
@@ -136,7 +137,7 @@ def read_mapping(path: Path, keys: set, error: type = ScenarioError) -> dict:
     (a ValueError class) naming the file and the key."""
     expected = ', '.join(sorted(keys))
     try:
-        doc = yaml.safe_load(path.read_text(encoding='utf-8'))
+        doc = yaml.load(path.read_text(encoding='utf-8'), Loader=YAML_LOADER)
     except OSError as e:
         raise error(f'{path}: cannot read: {e.strerror}') from None
     except yaml.YAMLError as e:

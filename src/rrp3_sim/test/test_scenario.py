@@ -70,6 +70,21 @@ def test_unreadable_and_non_yaml_files(tmp_path):
         load_scenario(p)
 
 
+def test_scenario_and_sweep_files_parse_to_the_same_tree_with_libyaml_and_pure_python():
+    """Scenario files are read with rrp3_description's YAML_LOADER (libyaml when
+    PyYAML has it): every shipped scenario and sweep gives the tree (floats bit
+    for bit) of the pure-Python loader."""
+    from rrp3_description.params import YAML_LOADER
+    from rrp3_description.resources import share_file
+    files = shipped_scenarios() + sorted(share_file('rrp3_sim', 'config', 'sweeps').glob('*.yaml'))
+    assert len(files) == 18
+    for f in files:
+        text = f.read_text(encoding='utf-8')
+        pure = yaml.load(text, Loader=yaml.SafeLoader)
+        assert isinstance(pure, dict) and pure, f
+        assert repr(yaml.load(text, Loader=YAML_LOADER)) == repr(pure), f
+
+
 def test_params_file_nests_dotted_names_and_unifies_number_types():
     text = params_file({'wall.enabled': True, 'wall.point': [0, 0.5, 1], 'rate': 1000.0})
     doc = yaml.safe_load(text)
