@@ -163,6 +163,11 @@ def _rows(col: list) -> np.ndarray:
                        count=len(col) * width).reshape(len(col), width)
 
 
+def _columns(col: list) -> np.ndarray:
+    """_rows(col) as a writable array of its own (the analysis's input)."""
+    return _rows(col).copy()
+
+
 def _encoded(run: Lockstep, topic: str, stamps: Optional[tuple] = None, rows: bool = False):
     """The CDR messages of one topic, in step order (answered steps only for
     the controller's topics), as the nodes serialise them: a list of bytes,
@@ -312,27 +317,30 @@ def series(run: Lockstep, topics) -> tuple:
     analysis.series reads them from a bag (None for a topic not recorded)."""
     states, answers = run.states, run.answers
     t = np.array([s.sec + s.nanosec * 1e-9 for s in states])
-    js = Series(t, {'q': np.array([s.position for s in states]),
-                    'qd': np.array([s.velocity for s in states]),
-                    'effort': np.array([s.effort for s in states])}) \
+    # From the rows' buffers (_columns): np.array of a list of array('d')
+    # reads them float by float; the same arrays.
+    js = Series(t, {'q': _columns([s.position for s in states]),
+                    'qd': _columns([s.velocity for s in states]),
+                    'effort': _columns([s.effort for s in states])}) \
         if itf.JOINT_STATES in topics else None
-    w = Series(t, {'force': np.array([s.force for s in states])}) if itf.WRENCH in topics else None
+    w = Series(t, {'force': _columns([s.force for s in states])}) if itf.WRENCH in topics else None
     got = [a for a in answers if a is not None]
     cs = None
     if '/controller/state' in topics and got:
         forced = np.array([a.force_desired is not None for a in got])
         zero = (0.0, 0.0, 0.0)
+        n_pe = len(got[0].parameter_estimate)       # constant over a run
         cs = Series(np.array([a.sec + a.nanosec * 1e-9 for a in got]), {
             'controller': got[0].controller, 'space': got[0].space,
-            'reference': np.array([a.reference for a in got]),
-            'measurement': np.array([a.measurement for a in got]),
-            'error': np.array([a.error for a in got]),
-            'effort': np.array([a.effort for a in got]),
+            'reference': _columns([a.reference for a in got]),
+            'measurement': _columns([a.measurement for a in got]),
+            'error': _columns([a.error for a in got]),
+            'effort': _columns([a.effort for a in got]),
             'force_valid': forced,
-            'force_desired': np.array([a.force_desired or zero for a in got]),
-            'force_measured': np.array([a.force_measured or zero for a in got]),
-            'parameter_estimate': np.array([a.parameter_estimate for a in got])
-            .reshape(len(got), -1)})
+            'force_desired': _columns([a.force_desired or zero for a in got]),
+            'force_measured': _columns([a.force_measured or zero for a in got]),
+            'parameter_estimate': (_columns([a.parameter_estimate for a in got]) if n_pe
+                                   else np.zeros((len(got), 0)))})
     return js, cs, w
 
 
