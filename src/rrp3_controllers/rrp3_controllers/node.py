@@ -117,8 +117,10 @@ TOPICS = f"""topics:
 def law_defaults() -> dict:
     """The default gains of every law (config/law_defaults.yaml)."""
     import yaml
+
+    from rrp3_description.params import YAML_LOADER
     with open(share_file('rrp3_controllers', 'config', 'law_defaults.yaml'), encoding='utf-8') as f:
-        return yaml.safe_load(f)
+        return yaml.load(f, Loader=YAML_LOADER)
 
 
 def node_defaults(law_name: str) -> dict:

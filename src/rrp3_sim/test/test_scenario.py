@@ -70,14 +70,19 @@ def test_unreadable_and_non_yaml_files(tmp_path):
         load_scenario(p)
 
 
-def test_scenario_and_sweep_files_parse_to_the_same_tree_with_libyaml_and_pure_python():
-    """Scenario files are read with rrp3_description's YAML_LOADER (libyaml when
-    PyYAML has it): every shipped scenario and sweep gives the tree (floats bit
-    for bit) of the pure-Python loader."""
+def test_shipped_yaml_files_parse_to_the_same_tree_with_libyaml_and_pure_python():
+    """Scenarios, the robot, the nodes' defaults and the law defaults are read
+    with rrp3_description's YAML_LOADER (libyaml when PyYAML has it): every
+    YAML file the three packages ship gives the tree (floats bit for bit) of
+    the pure-Python loader."""
     from rrp3_description.params import YAML_LOADER
     from rrp3_description.resources import share_file
-    files = shipped_scenarios() + sorted(share_file('rrp3_sim', 'config', 'sweeps').glob('*.yaml'))
-    assert len(files) == 18
+    files = [f for pkg in ('rrp3_description', 'rrp3_controllers', 'rrp3_sim')
+             for f in sorted(share_file(pkg, 'config').rglob('*.yaml'))]
+    names = {f.name for f in files}
+    assert {'robot.yaml', 'law_defaults.yaml', 'controller.yaml', 'simulator.yaml',
+            'recorder.yaml', '13_admittance.yaml', 'payload_monte_carlo.yaml'} <= names, names
+    assert len(files) >= 24
     for f in files:
         text = f.read_text(encoding='utf-8')
         pure = yaml.load(text, Loader=yaml.SafeLoader)
