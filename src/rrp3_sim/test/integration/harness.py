@@ -96,18 +96,22 @@ class Probe(BackgroundNode):
         super().__init__('test_probe', domain_id)
         self.msgs: dict[str, list] = {}
 
-    def listen(self, topic: str, msg_type, depth: int = itf.PUBLISHER_DEPTH) -> list:
+    def listen(self, topic: str, msg_type, depth: int = itf.PUBLISHER_DEPTH,
+               reliable: bool = True) -> list:
         """Every message on topic, in order, into the returned list. The
         default depth is the publishers' history (10,000): a probe that falls
-        behind a lockstep run (~1,000 steps/s) by less than that loses nothing."""
+        behind a lockstep run (~1,000 steps/s) by less than that loses nothing.
+        reliable=False (best effort, with a small depth): only what the probe
+        keeps up with, in order, for a check that needs some messages, not all."""
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         box = self.msgs.setdefault(topic, [])
 
         def cb(m):
             with self.lock:
                 box.append(m)
-        self.node.create_subscription(msg_type, topic, cb,
-                                      QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE))
+        self.node.create_subscription(msg_type, topic, cb, QoSProfile(
+            depth=depth, reliability=ReliabilityPolicy.RELIABLE if reliable
+            else ReliabilityPolicy.BEST_EFFORT))
         return box
 
     def publisher(self, topic: str, msg_type):

@@ -97,16 +97,20 @@ def set_parameter(probe, name, value):
 
 
 # ---------------------------------------------------------------- motion laws
-# alone: its probe follows two 1 kHz streams (~/state and /ee_pose) of a
-# free-running lockstep run for ~7 s of sim time. Beside another multi-process
-# test under with-load it fell behind by more than its 30-60 s waits (two CI
-# runs in a row); on its own beside the busy loops it keeps up.
+# alone: its probe follows ~/state (1 kHz, reliable: every state) of a
+# free-running lockstep run for ~7 s of sim time. It also took every /ee_pose
+# (reliable, depth 10,000) for one pose; beside another multi-process test
+# under with-load, and once alone beside the busy loops, it fell more than its
+# 30 s wait behind the run. It now takes /ee_pose best effort (only what it
+# keeps up with; one pose of a stamp it has the state of is the check), and
+# waits up to 60 s for 2 s of sim time.
 @pytest.mark.alone
+@pytest.mark.timeout(180)
 def test_operational_pd_gravity_reaches_a_reachable_target(ros):
     target = np.array([0.45, -0.30, 0.20])
     ROBOT.ik(target)                         # reachable: raises UnreachableError otherwise
     probe = ros.probe()
-    poses = probe.listen(itf.EE_POSE, PoseStamped, depth=10000)
+    poses = probe.listen(itf.EE_POSE, PoseStamped, depth=1, reliable=False)
     probe, states, ctl = closed_loop(ros, {'controller': 'operational_pd_gravity',
                                            'x_desired': target.tolist()}, 2.5)
     late = window(probe, states, 2.0)
@@ -116,13 +120,15 @@ def test_operational_pd_gravity_reaches_a_reachable_target(ros):
     assert not s.force_valid
     assert np.max(np.abs(arr(late, 'error'))) < 1e-3, (arr(late, 'error')[-1], ros.logs())
     np.testing.assert_allclose(s.reference, target)
-    # The measurement is the real end-effector position (the simulator's /ee_pose;
-    # each topic arrives in order, not in step with the others: wait for s's pose).
-    wait_sim_time(probe, poses, stamp_s(s), 30)
-    with probe.lock:
-        by_stamp = {stamp_s(p): p for p in poses}
-    p = by_stamp[stamp_s(s)].pose.position
-    np.testing.assert_allclose(s.measurement, [p.x, p.y, p.z], atol=1e-12)
+    # The measurement is the real end-effector position: the simulator's /ee_pose
+    # of the same stamp. A pose from 2 s on, then its state (every state
+    # arrives, in order; the two topics are not in step with each other).
+    pose = probe.wait_for_message(poses, lambda m: stamp_s(m) >= 2.0, 30, 'a pose after 2 s')
+    wait_sim_time(probe, states, stamp_s(pose), 30)
+    same = window(probe, states, stamp_s(pose), stamp_s(pose))
+    assert len(same) == 1, (stamp_s(pose), len(same))
+    p = pose.pose.position
+    np.testing.assert_allclose(same[0].measurement, [p.x, p.y, p.z], atol=1e-12)
     np.testing.assert_allclose(np.array(s.measurement) + s.error, target, atol=1e-12)
     assert 'outside the workspace' not in ctl.output()
     # At run time: a bad gain is refused with the reason, a new target is taken.
@@ -137,7 +143,7 @@ def test_operational_pd_gravity_reaches_a_reachable_target(ros):
     first = probe.wait_for_message(states, lambda st: np.allclose(st.reference, second), 60,
                                    'a state with the new target')
     t_set = stamp_s(first)
-    wait_sim_time(probe, states, t_set + 2.0, 30)
+    wait_sim_time(probe, states, t_set + 2.0, 60)
     late = window(probe, states, t_set + 1.5)
     np.testing.assert_allclose(arr(late, 'reference'), np.tile(second, (len(late), 1)))
     assert np.max(np.abs(arr(late, 'error'))) < 1e-3
