@@ -389,8 +389,16 @@ def test_force_law_waits_for_a_wrench_and_says_so(ros):
                    and w_pub.get_subscription_count() > 0, 20, 'the controller')
     js = JointState(name=list(ROBOT.joint_names), position=Q0.tolist(), velocity=[0.0] * 3)
     js.header.stamp.sec, js.header.stamp.nanosec = 0, 1_000_000
-    js_pub.publish(js)
-    probe.wait_for(lambda: 'waits for a force measurement' in ctl.output(), 10, 'the wait notice')
+    # As the simulator's lockstep start does (README, "Lockstep protocol"): the
+    # state again every 0.25 s until the controller takes it. It drops states
+    # until its command publisher has matched the probe (expected_subscribers),
+    # which the probe's own view of the match does not tell; the notice says
+    # it took one.
+    end = time.monotonic() + 30
+    while 'waits for a force measurement' not in ctl.output():
+        assert time.monotonic() < end, f'no wait notice in 30 s:\n{ctl.output()}'
+        js_pub.publish(js)
+        time.sleep(0.25)
     time.sleep(0.3)
     assert not cmds                                       # nothing sent without a force
     w = WrenchStamped()
@@ -404,5 +412,11 @@ def test_force_law_waits_for_a_wrench_and_says_so(ros):
     w.header.stamp.nanosec = js.header.stamp.nanosec = 2_000_000
     w_pub.publish(w)
     js_pub.publish(js)
-    probe.wait_for(lambda: len(cmds) > 1, 10, 'the next command')
-    assert [c.layout.dim[0].label for c in cmds] == [itf.make_tag(1_000_000), itf.make_tag(2_000_000)]
+    tag2 = itf.make_tag(2_000_000)
+    probe.wait_for(lambda: any(c.layout.dim[0].label == tag2 for c in cmds), 10, 'the next command')
+    # A copy of the first state still on its way when the wrench came is
+    # answered again, with the same command: each state's command, in order.
+    labels = [c.layout.dim[0].label for c in cmds]
+    assert list(dict.fromkeys(labels)) == [itf.make_tag(1_000_000), tag2], labels
+    first = [tuple(c.data) for c in cmds if c.layout.dim[0].label == labels[0]]
+    assert first == [first[0]] * len(first)
