@@ -212,6 +212,16 @@ _MESSAGE_HEAD = struct.Struct('<BQHIQQ')
 _INDEX_HEAD = struct.Struct('<BQHI')
 
 
+def _as_messages(keys: Sequence, times, payloads: Sequence, start: int = 0) -> tuple:
+    """Rows start.. of write_ordered_rows' arguments (payloads[c][i]: the
+    message of keys[c] in row i at times[i]) one message at a time:
+    (keys, log times, CDR bytes), in order."""
+    n = len(times)
+    return ([k for _ in range(start, n) for k in keys],
+            np.repeat(np.asarray(times, dtype=np.int64)[start:], len(keys)).tolist(),
+            [bytes(p[i]) for i in range(start, n) for p in payloads])
+
+
 def _direct_writer(w):
     """A function (channel, seq, t_ns, raw) that does what w.add_message(channel,
     log_time=t_ns, data=raw, publish_time=t_ns, sequence=seq) does to a chunked
@@ -297,6 +307,16 @@ def _direct_writer(w):
     heads_dtype = np.dtype([('op', 'u1'), ('len', '<u8'), ('channel', '<u2'), ('seq', '<u4'),
                             ('log', '<u8'), ('publish', '<u8')])        # _MESSAGE_HEAD's layout
 
+    def heads(record_size, channel, seq, log) -> np.ndarray:
+        """Message record heads (record_size: head + data bytes; numbers or arrays)."""
+        h = np.empty(len(seq), dtype=heads_dtype)
+        h['op'] = opcode
+        h['len'] = record_size - 9
+        h['channel'] = channel
+        h['seq'] = seq
+        h['log'] = h['publish'] = log
+        return h
+
     def many(channels: list, seq0: int, times: list, raws: list) -> None:
         """direct(channels[k], seq0 + 1 + k, times[k], raws[k]) for each k, in
         order: the same bytes, with the heads, offsets and indexes of a chunk's
@@ -314,14 +334,10 @@ def _direct_writer(w):
 
         def put(buf, j: int, stop: int) -> None:
             m = stop - j
-            heads = np.empty(m, dtype=heads_dtype)
-            heads['op'] = opcode
-            heads['len'] = size[j:stop] - 9
-            heads['channel'] = ch[j:stop]
-            heads['seq'] = np.arange(seq0 + 1 + j, seq0 + 1 + stop)
-            heads['log'] = heads['publish'] = tt[j:stop]
+            hb = heads(size[j:stop], ch[j:stop], np.arange(seq0 + 1 + j, seq0 + 1 + stop),
+                       tt[j:stop]).tobytes()
             pieces: list = [None] * (2 * m)
-            pieces[0::2] = np.frombuffer(heads.tobytes(), dtype='V31').tolist()  # m heads
+            pieces[0::2] = np.frombuffer(hb, dtype='V31').tolist()     # m heads of 31 bytes
             pieces[1::2] = raws[j:stop]
             buf.write(b''.join(pieces))
         chunked(ch, tt, size, put)
@@ -337,20 +353,15 @@ def _direct_writer(w):
             return
         tt = np.asarray(times, dtype=np.int64)
         if int(tt.min()) < 0 or seq0 + n * k >= 2**32:      # many() decides
-            many([c for _ in range(n) for c in channels], seq0, np.repeat(tt, k).tolist(),
-                 [bytes(p[i]) for i in range(n) for p in payloads])
+            chs, times_, raws = _as_messages(channels, tt, payloads)
+            many(chs, seq0, times_, raws)
             return
         rec = [31 + p.shape[1] for p in payloads]           # record sizes: head + data
         mat = np.empty((n, sum(rec)), dtype=np.uint8)
         o = 0
         for c, (cid, p) in enumerate(zip(channels, payloads)):
-            heads = np.empty(n, dtype=heads_dtype)
-            heads['op'] = opcode
-            heads['len'] = rec[c] - 9
-            heads['channel'] = cid
-            heads['seq'] = np.arange(n, dtype=np.int64) * k + (seq0 + 1 + c)
-            heads['log'] = heads['publish'] = tt
-            mat[:, o:o + 31] = heads.view(np.uint8).reshape(n, 31)
+            mat[:, o:o + 31] = heads(rec[c], cid, np.arange(n, dtype=np.int64) * k + (seq0 + 1 + c),
+                                     tt).view(np.uint8).reshape(n, 31)
             mat[:, o + 31:o + rec[c]] = p
             o += rec[c]
         flat = mat.reshape(-1)
@@ -451,9 +462,8 @@ class _Mcap:
         if self._direct is not None:
             self._direct.rows(channels, seq0, times, payloads)
         else:
-            self.write_many([c for _ in range(len(times)) for c in channels], seq0,
-                            np.repeat(np.asarray(times, dtype=np.int64), len(channels)).tolist(),
-                            [bytes(p[i]) for i in range(len(times)) for p in payloads])
+            chs, times_, raws = _as_messages(channels, times, payloads)
+            self.write_many(chs, seq0, times_, raws)
 
     def close(self, metadata: dict, text: str) -> None:
         """text: dump_yaml(metadata)."""
@@ -654,22 +664,20 @@ class BagWriter:
         if n == 0 or k == 0:
             return
         tt = np.asarray(times, dtype=np.int64)
-
-        def expanded(a: int) -> tuple:
-            return ([t for _ in range(a, n) for t in topics], np.repeat(tt[a:], k).tolist(),
-                    [bytes(p[i]) for i in range(a, n) for p in payloads])
+        if self._pending:
+            self._flush(None)
         fast = (hasattr(self._store, 'write_rows') and len(set(topics)) == k
-                and not self._pending and (self._last is None or int(tt[0]) >= self._last)
-                and (n == 1 or bool(np.all(np.diff(tt) >= 0))))
+                and (self._last is None or int(tt[0]) >= self._last)
+                and bool(np.all(np.diff(tt) >= 0)))
         if not fast:
-            self.write_ordered_many(*expanded(0))
+            self.write_ordered_many(*_as_messages(topics, tt, payloads))
             return
         for t, p in zip(topics, payloads):      # the first row: channels, QoS, trimming
             self.write_ordered(t, int(tt[0]), bytes(p[0]))
         if n == 1:
             return
         if not all(self._ready(t) and not self._topics[t].trim for t in topics):
-            self.write_ordered_many(*expanded(1))
+            self.write_ordered_many(*_as_messages(topics, tt, payloads, 1))
             return
         for t in topics:
             self.written[t] += n - 1

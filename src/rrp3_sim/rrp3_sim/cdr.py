@@ -99,9 +99,7 @@ class Layout:
 
     def encode(self, columns: dict) -> list[bytes]:
         """One CDR buffer per message; columns: field name -> N values (or N x n)."""
-        rows = self.encode_rows(columns)
-        # One bytes object per record: a void view's tolist() (no slicing per message).
-        return np.frombuffer(rows.tobytes(), dtype=f'V{rows.shape[1]}').tolist() if len(rows) else []
+        return messages(self.encode_rows(columns))
 
     def encode_rows(self, columns: dict) -> np.ndarray:
         """The N messages of encode() as an N x size uint8 array (row i: message i's CDR)."""
@@ -119,3 +117,9 @@ class Layout:
         for k, col in columns.items():
             rec[k] = col
         return rec.view(np.uint8).reshape(n, dt.itemsize)
+
+
+def messages(rows: np.ndarray) -> list[bytes]:
+    """The rows of an N x size uint8 array (Layout.encode_rows) as N bytes objects:
+    a void view's tolist() (no slicing per message)."""
+    return np.frombuffer(rows.tobytes(), dtype=f'V{rows.shape[1]}').tolist() if len(rows) else []

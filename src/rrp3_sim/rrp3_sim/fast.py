@@ -43,7 +43,7 @@ from rrp3_description.resources import load_parameter_defaults
 from .analysis.report import analyze_series
 from .analysis.series import Series
 from .bag import SUITE_TOPICS, BagWriter, discovered_qos
-from .cdr import Layout
+from .cdr import Layout, messages
 from .core import SimulatorCore, simulated_robot
 from .scenario import Scenario, empty_output_dir, params_file
 
@@ -156,9 +156,9 @@ def _stamps(items) -> tuple:
 
 def _rows(col: list) -> np.ndarray:
     """N equally long rows of floats (array.array or tuples) as an N x n array."""
-    if col and isinstance(col[0], array.array):       # their buffers, joined: no per-float work
-        return np.frombuffer(b''.join(col), dtype=float).reshape(len(col), -1)
     width = len(col[0]) if col else 0
+    if col and isinstance(col[0], array.array):       # their buffers, joined: no per-float work
+        return np.frombuffer(b''.join(col), dtype=float).reshape(len(col), width)
     return np.fromiter(itertools.chain.from_iterable(col), dtype=float,
                        count=len(col) * width).reshape(len(col), width)
 
@@ -286,12 +286,7 @@ def record_bag(path: Path, run: Lockstep, topics, recorder: Optional[dict] = Non
     stamps = _stamps(run.states)
     state_topics = [t for t in order if t not in ANSWER_TOPICS]
     answer_topics = [t for t in order if t in ANSWER_TOPICS]
-    rows = None
-    if all(a is not None for a in run.answers):
-        # Every step answered: a row per step, its topics' messages in log order.
-        rows = {t: _encoded(run, t, stamps, rows=True) for t in order}
-        if any(r is None for r in rows.values()):
-            rows = None                     # a topic's messages differ in length
+    rows = {t: _encoded(run, t, stamps, rows=True) for t in order}    # None: lengths differ
     qos = [discovered_qos()]
     bag = BagWriter(path, rec['storage'], False, rec['compression'], rec['reorder_window_ns'],
                     qos_of=lambda topic: qos)
@@ -299,12 +294,14 @@ def record_bag(path: Path, run: Lockstep, topics, recorder: Optional[dict] = Non
         for t in order:
             bag.add_topic(t, SUITE_TOPICS[t])
         # Log times never decrease: no reorder queue, the whole bag in one call.
-        if rows is not None:
+        if all(a is not None for a in run.answers) and all(r is not None for r in rows.values()):
+            # Every step answered: a row per step, its topics' messages in log order.
             step_topics = state_topics + answer_topics
             bag.write_ordered_rows(step_topics, stamps[0] * 1_000_000_000 + stamps[1],
                                    [rows[t] for t in step_topics])
         else:
-            raws = {t: _encoded(run, t, stamps) for t in order}
+            raws = {t: _encoded(run, t, stamps) if r is None else messages(r)
+                    for t, r in rows.items()}
             bag.write_ordered_many(*_in_log_order(run, state_topics, answer_topics, raws))
     finally:
         bag.close()
@@ -329,7 +326,6 @@ def series(run: Lockstep, topics) -> tuple:
     if '/controller/state' in topics and got:
         forced = np.array([a.force_desired is not None for a in got])
         zero = (0.0, 0.0, 0.0)
-        n_pe = len(got[0].parameter_estimate)       # constant over a run
         cs = Series(np.array([a.sec + a.nanosec * 1e-9 for a in got]), {
             'controller': got[0].controller, 'space': got[0].space,
             'reference': _columns([a.reference for a in got]),
@@ -339,8 +335,7 @@ def series(run: Lockstep, topics) -> tuple:
             'force_valid': forced,
             'force_desired': _columns([a.force_desired or zero for a in got]),
             'force_measured': _columns([a.force_measured or zero for a in got]),
-            'parameter_estimate': (_columns([a.parameter_estimate for a in got]) if n_pe
-                                   else np.zeros((len(got), 0)))})
+            'parameter_estimate': _columns([a.parameter_estimate for a in got])})
     return js, cs, w
 
 

@@ -236,3 +236,10 @@ def test_the_row_path_and_the_message_path_write_the_same_bag(tmp_path, monkeypa
         return {p.name: p.read_bytes() for p in sorted(d.iterdir())}
     assert files(tmp_path / 'rows' / 'bag') == files(tmp_path / 'messages' / 'bag')
     assert read_bag(tmp_path / 'rows' / 'bag').count('/joint_states') == 601
+    # Unanswered steps: the message path, from the same encoding; every state,
+    # the answered steps' commands.
+    monkeypatch.setattr(fast, '_encoded', encoded)
+    dropped = run._replace(answers=[None if i in (3, 400) else a for i, a in enumerate(run.answers)])
+    fast.record_bag(tmp_path / 'dropped' / 'bag', dropped, sc.record, rec)
+    bag = read_bag(tmp_path / 'dropped' / 'bag')
+    assert bag.count('/joint_states') == 601 and bag.count('/effort_controller/commands') == 599
