@@ -382,28 +382,34 @@ def test_force_law_waits_for_a_wrench_and_says_so(ros):
     """No simulator: the probe plays it, sending a joint state without a wrench first."""
     probe = ros.probe()
     cmds = probe.listen(itf.EFFORT_COMMANDS, Float64MultiArray)
+    states = probe.listen(STATE, ControllerState)
     js_pub = probe.publisher(itf.JOINT_STATES, JointState)
     w_pub = probe.publisher(itf.WRENCH, WrenchStamped)
-    ctl = ros.start('controller', 'controller', params={'controller': 'force_inner_velocity'})
+    # The controller answers once its publishers have matched the probe's
+    # two subscriptions: the probe hears every answer.
+    ctl = ros.start('controller', 'controller', params={
+        'controller': 'force_inner_velocity',
+        'expected_subscribers': probe.expected_subscribers(
+            {itf.EFFORT_COMMANDS: 0, itf.CONTROLLER_STATE_TOPIC: 0})})
     probe.wait_for(lambda: js_pub.get_subscription_count() > 0
                    and w_pub.get_subscription_count() > 0, 20, 'the controller')
     js = JointState(name=list(ROBOT.joint_names), position=Q0.tolist(), velocity=[0.0] * 3)
     js.header.stamp.sec, js.header.stamp.nanosec = 0, 1_000_000
     # As the simulator's lockstep start does (README, "Lockstep protocol"): the
     # state again every 0.25 s until the controller takes it. It drops states
-    # until its command publisher has matched the probe (expected_subscribers),
-    # which the probe's own view of the match does not tell; the notice says
-    # it took one.
+    # until its publishers have matched the probe (expected_subscribers), which
+    # the probe's own view of the match does not tell; the notice says it took one.
     end = time.monotonic() + 30
     while 'waits for a force measurement' not in ctl.output():
         assert time.monotonic() < end, f'no wait notice in 30 s:\n{ctl.output()}'
         js_pub.publish(js)
         time.sleep(0.25)
-    time.sleep(0.3)
-    assert not cmds                                       # nothing sent without a force
+    # A force that only this wrench has: every answer must carry it (checked
+    # below, on all of them), so none was computed before the wrench came.
     w = WrenchStamped()
     w.header.frame_id = 'base_link'
     w.header.stamp = js.header.stamp
+    w.wrench.force.y = 7.5
     w_pub.publish(w)
     # The waiting state is answered as soon as its wrench is there ...
     probe.wait_for(lambda: len(cmds) > 0, 10, 'a command once a wrench arrived')
@@ -413,10 +419,23 @@ def test_force_law_waits_for_a_wrench_and_says_so(ros):
     w_pub.publish(w)
     js_pub.publish(js)
     tag2 = itf.make_tag(2_000_000)
-    probe.wait_for(lambda: any(c.layout.dim[0].label == tag2 for c in cmds), 10, 'the next command')
+    probe.wait_for(lambda: any(c.layout.dim[0].label == tag2 for c in cmds)
+                   and any(s.header.stamp.nanosec == 2_000_000 for s in states),
+                   10, 'the next command and its state')
+    # Each topic arrives in the order it was sent (reliable, one publisher)
+    # and the probe sent nothing after the second state: every answer the
+    # controller made is here, a command and its ~/state each.
+    with probe.lock:
+        labels = [c.layout.dim[0].label for c in cmds]
+        efforts = [list(c.data) for c in cmds]
+        got = [(s.header.stamp.nanosec, s.force_valid, s.force_measured.y, list(s.effort))
+               for s in states]
+    assert len(got) == len(labels) and efforts == [g[3] for g in got], (labels, got)
+    # Nothing was computed without a force: every answer used this wrench's.
+    assert all(valid and fy == 7.5 for _, valid, fy, _ in got), got
     # A copy of the first state still on its way when the wrench came is
     # answered again, with the same command: each state's command, in order.
-    labels = [c.layout.dim[0].label for c in cmds]
     assert list(dict.fromkeys(labels)) == [itf.make_tag(1_000_000), tag2], labels
-    first = [tuple(c.data) for c in cmds if c.layout.dim[0].label == labels[0]]
-    assert first == [first[0]] * len(first)
+    assert [g[0] for g in got] == sorted(g[0] for g in got), got
+    first = [e for e, lab in zip(efforts, labels) if lab == labels[0]]
+    assert all(e == first[0] for e in first), first
