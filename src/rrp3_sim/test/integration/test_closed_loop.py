@@ -131,10 +131,8 @@ def test_watchdog_applies_the_safe_effort_when_the_controller_dies(ros):
         'expected_subscribers': probe.expected_subscribers(SIMULATOR_LISTENERS)})
     ctl = ros.start('controller', 'controller')
     wait_sim_time(probe, box, 1.0, 60)
-    ctl.stop()
+    ctl.stop()                                       # the process has exited
     t_kill = stamp_s(box[-1])
-    time.sleep(1.5)
-    n_after = len(box)
     wait_sim_time(probe, box, t_kill + 0.3, 30)     # it keeps stepping, and publishing
     assert sim.alive(), sim.output()
     last = box[-1]
@@ -146,7 +144,6 @@ def test_watchdog_applies_the_safe_effort_when_the_controller_dies(ros):
     qp, qdp = np.array(prev.position), np.array(prev.velocity)
     expected = ROBOT.gravity(qp) - np.array([2.0, 20.0, 0.5]) * qdp
     np.testing.assert_allclose(last.effort, expected, atol=1e-9)
-    assert len(box) > n_after or stamp_s(box[-1]) > t_kill
     out = sim.output()
     assert 'no answer within lockstep_timeout' in out
 
