@@ -3,7 +3,6 @@ import math
 import time
 
 import numpy as np
-import pytest
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from geometry_msgs.msg import PoseStamped, WrenchStamped
