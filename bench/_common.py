@@ -174,7 +174,6 @@ def count_ops(fn: Callable[[], object], code, opnames=('BINARY_OP',)) -> int:
     n = 0
 
     def tracer(frame, event, arg):
-        nonlocal n
         if frame.f_code is not code:
             return None
         frame.f_trace_opcodes = True

@@ -90,7 +90,7 @@ def check_peers(robot, peers: dict, n_states: dict) -> list[str]:
         rows.append(row)
     table(['quantity'] + [f'{p} (abs / rel)' for p in peers], rows,
           title='Agreement with the peers at random states (q uniform in the limits, qd, qdd, tau ~ N(0,1)); '
-                f'states: ' + ', '.join(f'{p} {n}' for p, n in n_states.items())
+                'states: ' + ', '.join(f'{p} {n}' for p, n in n_states.items())
                 + f'; tolerance {REL_TOL:g} relative')
     # our three inverse-dynamics methods against each other
     Q, QD, A = random_states(robot, 1000, seed=3)

@@ -17,7 +17,6 @@ Every phase prints its wall time.
 from __future__ import annotations
 
 import argparse
-import json
 import re
 import shutil
 import sys

@@ -64,13 +64,6 @@ def main() -> int:
     banner(f'bench_sweep: {args.runs} runs x {args.duration:g} s, 1 vs 2 workers, '
            f'{"ROS" if args.ros else "fast"} mode')
     print(f'load average: {" ".join(f"{x:.2f}" for x in os.getloadavg())}')
-    if not args.ros:
-        try:
-            import rrp3_sim.fast  # noqa: F401
-        except ImportError:
-            print('the fast mode (rrp3_sim.fast, issue 11 part 1) is not in this build: '
-                  'rerun with --ros (and a small --runs), or once it is merged')
-            return 1
     from rrp3_sim.sweepfile import load_sweep
     best = {1: float('inf'), 2: float('inf')}
     rows = []

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from rrp3_description import Robot, RobotDescriptionError
-from rrp3_description.batch import SCALAR, VECTOR
+from rrp3_description.batch import SCALAR
 from rrp3_description.codegen import Graph, Sym, compile_kernel, emit, main, trace
 from rrp3_description.dynamics import mass_terms
 from rrp3_description.kernels import KERNELS, reference, specialised, trace_kernel

@@ -140,7 +140,7 @@ def main(argv=None) -> int:
         except (ScenarioError, ExperimentError) as e:
             failures.append(f'{path.name}: {e}')
             report += [f'## {k}. {path.stem}: FAILED', '', f'```\n{e}\n```', '']
-    report += [f'---', f'{len(paths)} scenarios in {time.monotonic() - t0:.0f} s wall.', '']
+    report += ['---', f'{len(paths)} scenarios in {time.monotonic() - t0:.0f} s wall.', '']
     (out / 'report.md').write_text('\n'.join(report))
     print(f'[demo] report: {(out / "report.md").resolve()}')
     if failures:

@@ -100,7 +100,7 @@ def _resolve_simulator(path: Path, given: dict) -> dict:
 def _resolve_controller(path: Path, given: dict) -> dict:
     from rrp3_controllers.laws import LAWS
     from rrp3_controllers.core import controller_robot
-    from rrp3_controllers.node import COMMON_SPECS, LAW_SPECS, node_defaults
+    from rrp3_controllers.node import COMMON_SPECS, node_defaults
 
     flat = flatten(given)
     name = flat.get('controller')

@@ -9,7 +9,7 @@ import numpy as np
 
 from rrp3_description import load_robot
 
-from ..bag import SUITE_TOPICS, BagError, find_bag, read_bag
+from ..bag import SUITE_TOPICS, find_bag, read_bag
 from . import figures, metrics
 from .series import Series, controller_state, joint_states, wrench
 

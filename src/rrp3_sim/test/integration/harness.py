@@ -20,7 +20,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from rrp3_description import interfaces as itf
 from rrp3_sim.background import BackgroundNode

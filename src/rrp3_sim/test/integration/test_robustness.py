@@ -2,7 +2,6 @@
 commands, the bag's tail, repeated Ctrl-C, a simulator restarted under a
 running controller. Real executables over Fast DDS; the loaded tests start
 their own busy loops (harness.busy_loops)."""
-import math
 import signal
 
 import numpy as np
