@@ -30,6 +30,12 @@ JointType = Literal["revolute", "prismatic"]
 #: resolver are PyYAML's in both, tested). A node, a fast run and the analysis
 #: each load a robot, a sweep does so for every run.
 YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+#: The YAML dumper of the files the tools write (a bag's metadata, params
+#: files, a sweep's scenario of each run): libyaml's emitter when PyYAML has
+#: it, ~5x faster than the pure-Python SafeDumper and the same text for these
+#: documents (plain mappings, lists, strings and numbers: the representer,
+#: which formats the numbers, is PyYAML's in both; tested).
+YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 
 
 @dataclass(frozen=True)

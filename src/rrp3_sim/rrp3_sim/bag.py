@@ -31,6 +31,7 @@ from rosbags.interfaces import Qos
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.rosbag2.metadata import dump_qos_v9
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+from rrp3_description.params import YAML_DUMPER
 
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 #: MCAP chunk compressions (rosbag2's MCAP storage offers the same two).
@@ -126,16 +127,11 @@ def cdr_length(typename: str, raw: bytes) -> int:
     return 4 + pos
 
 
-#: libyaml's emitter when PyYAML has it: the same text as the pure-Python
-#: SafeDumper for the bag's documents (plain mappings, lists, strings and
-#: numbers; test_bag checks it), ~5x faster (a fast run's bag is written in
-#: milliseconds, its two metadata documents took 17 ms each).
-_YAML_DUMPER = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
-
-
 def dump_yaml(doc) -> str:
-    """yaml.safe_dump(doc, sort_keys=False), with libyaml when available."""
-    return yaml.dump(doc, Dumper=_YAML_DUMPER, sort_keys=False)
+    """yaml.safe_dump(doc, sort_keys=False), with libyaml when available
+    (YAML_DUMPER; test_bag checks the text: a fast run's bag is written in
+    milliseconds, its two metadata documents took 17 ms each without it)."""
+    return yaml.dump(doc, Dumper=YAML_DUMPER, sort_keys=False)
 
 
 def _one_line_strings(doc) -> bool:

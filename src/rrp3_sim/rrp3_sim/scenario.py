@@ -29,7 +29,7 @@ from typing import Optional
 import yaml
 
 from rrp3_controllers.validation import ParameterValueError
-from rrp3_description.params import YAML_LOADER
+from rrp3_description.params import YAML_DUMPER, YAML_LOADER
 from rrp3_description.resources import flatten, load_parameter_defaults, unflatten
 
 from .bag import SUITE_TOPICS
@@ -193,7 +193,7 @@ def empty_output_dir(out: Path, overwrite: bool, error: type = ScenarioError) ->
 def params_file(node_params: dict) -> str:
     """A ROS 2 params file (``/**: ros__parameters:``) of dotted parameters."""
     tree = unflatten({k: _uniform(v) for k, v in node_params.items()})
-    return yaml.safe_dump({'/**': {'ros__parameters': tree}}, sort_keys=False)
+    return yaml.dump({'/**': {'ros__parameters': tree}}, Dumper=YAML_DUMPER, sort_keys=False)
 
 
 def _uniform(v):

@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from rrp3_description.params import YAML_DUMPER
 from rrp3_description.resources import flatten, unflatten
 
 from .scenario import (RUNNER_OWNED, Scenario, ScenarioError, find_scenario, load_scenario,
@@ -174,7 +175,7 @@ def run_scenario_text(base: Scenario, overrides: dict, name: str, doc: dict | No
             value = [value] * len(current)
         given[section][param] = value
     doc.update({s: unflatten(given[s]) for s in SECTIONS}, name=name)
-    return yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=100)
+    return yaml.dump(doc, Dumper=YAML_DUMPER, sort_keys=False, default_flow_style=None, width=100)
 
 
 def _check_point(path: Path, base: Scenario, overrides: dict, where: str) -> None:

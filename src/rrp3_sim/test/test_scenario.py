@@ -90,6 +90,34 @@ def test_shipped_yaml_files_parse_to_the_same_tree_with_libyaml_and_pure_python(
         assert repr(yaml.load(text, Loader=YAML_LOADER)) == repr(pure), f
 
 
+def test_written_yaml_is_the_pure_python_dumpers_text(monkeypatch):
+    """Params files and a sweep's scenario of each run are written with
+    rrp3_description's YAML_DUMPER (libyaml's emitter when PyYAML has it):
+    the text must be the pure-Python SafeDumper's, for every shipped
+    scenario's parameters and every run of the shipped sweeps (the Monte
+    Carlo's random floats among them)."""
+    from rrp3_sim import scenario as scenario_mod, sweepfile
+    from rrp3_sim.scenario import shipped_scenarios
+    from rrp3_sim.sweep import shipped_sweeps
+
+    def texts():
+        out = []
+        for path in shipped_scenarios():
+            sc = load_scenario(path)
+            out += [params_file({**sc.simulator, 'end_time': sc.duration}),
+                    params_file(sc.controller)]
+        for path in shipped_sweeps():
+            sweep = sweepfile.load_sweep(path)
+            out += [sweep.scenario_text(r) for r in sweep.runs()]
+        return out
+    fast = texts()
+    monkeypatch.setattr(scenario_mod, 'YAML_DUMPER', yaml.SafeDumper)
+    monkeypatch.setattr(sweepfile, 'YAML_DUMPER', yaml.SafeDumper)
+    pure = texts()
+    assert len(fast) > 2 * 16 + 100
+    assert fast == pure
+
+
 def test_params_file_nests_dotted_names_and_unifies_number_types():
     text = params_file({'wall.enabled': True, 'wall.point': [0, 0.5, 1], 'rate': 1000.0})
     doc = yaml.safe_load(text)
