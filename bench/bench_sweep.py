@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Sweep throughput on Dask: the same sweep with 1 and with 2 local workers.
 
-    .venv/bin/python bench/bench_sweep.py [--runs 1000] [--rounds 2] [--ros] [--duration S]
+    .venv/bin/python bench/bench_sweep.py [--runs 1000] [--rounds 2] [--ros] [--duration S] [--batch N]
 
 The sweep: the first shipped scenario with `--duration` seconds of simulation,
 over `--runs` random initial positions of joint 1 (one random key, seeded), so
@@ -43,10 +43,10 @@ def sweep_file(d: Path, runs: int, duration: float) -> Path:
     return p
 
 
-def one(sweep, out: Path, workers: int, ros: bool) -> tuple[float, int]:
+def one(sweep, out: Path, workers: int, ros: bool, batch=None) -> tuple[float, int]:
     from rrp3_sim.sweep import run_sweep
     t0 = time.perf_counter()
-    rows = run_sweep(sweep, out, ros=ros, workers=workers, overwrite=True,
+    rows = run_sweep(sweep, out, ros=ros, workers=workers, overwrite=True, batch=batch,
                      progress_stream=io.StringIO())
     return time.perf_counter() - t0, sum(r['status'] == 'ok' for r in rows)
 
@@ -58,6 +58,7 @@ def main() -> int:
     ap.add_argument('--duration', type=float, default=1.0, help='s of simulation per run')
     ap.add_argument('--ros', action='store_true', help='each run a full ROS experiment')
     ap.add_argument('--quick', action='store_true', help='a smoke run: 20 runs, 1 round')
+    ap.add_argument('--batch', type=int, help="runs per Dask task (default: the sweep's choice)")
     args = ap.parse_args()
     if args.quick:
         args.runs, args.rounds = 20, 1
@@ -71,7 +72,7 @@ def main() -> int:
         sweep = load_sweep(sweep_file(Path(d), args.runs, args.duration))
         for k in range(args.rounds):
             for w in (1, 2):
-                dt, ok = one(sweep, Path(d) / f'out{w}', w, args.ros)
+                dt, ok = one(sweep, Path(d) / f'out{w}', w, args.ros, args.batch)
                 best[w] = min(best[w], dt)
                 rows.append([str(k + 1), str(w), fmt(dt), fmt(args.runs / dt), f'{ok}/{args.runs}'])
                 print(f'  round {k + 1}, {w} worker(s): {dt:.1f} s ({ok}/{args.runs} ok)', flush=True)

@@ -1,7 +1,7 @@
 """The sweep command: many runs of one scenario, on Dask.
 
     sweep SWEEP.yaml --out DIR [--workers N | --scheduler tcp://HOST:PORT] [--ros] [--bags]
-          [--run-figures]
+          [--run-figures] [--batch N]
 
 Expands the sweep file (sweepfile.py: a base scenario, a grid, random
 samples) into runs and hands them to Dask workers: a LocalCluster of N worker
@@ -11,7 +11,10 @@ Kubernetes; its workers need rrp3 installed and DIR on a shared filesystem).
 
 Each run is the fast in-process mode by default, or with --ros a full ROS
 experiment (the experiment runner: recorder, controller and simulator
-processes), each in its own private ROS domain.
+processes), each in its own private ROS domain. Fast runs go to the workers
+in batches (--batch N runs per Dask task; by default up to 20, and at least
+16 tasks per worker): a Dask task costs the scheduler and the client ~10 ms
+of CPU, a 1 s fast run ~150 ms.
 
 DIR holds: results.csv (and results.parquet if pyarrow is importable), one
 row per run; runs/<run>/ each run's outputs (metrics.json, its scenario.yaml;
@@ -45,6 +48,12 @@ from .sweepfile import Run, Sweep, SweepError, cell_value, load_sweep
 FINISHED = ('ok', 'diverged')
 #: Default wall-time limit of one --ros run (a run that hangs fails, the sweep goes on).
 RUN_TIMEOUT_S = 600.0
+#: Fast runs per Dask task at most, by default (--batch): the scheduler and
+#: the client spend ~10 ms of CPU per task here, on the cores the workers
+#: use, against ~150 ms for a 1 s fast run.
+BATCH_MAX = 20
+#: Tasks per worker at least, by default: the last ones end close together.
+TASKS_PER_WORKER = 16
 
 
 def _say(msg: str) -> None:
@@ -162,6 +171,31 @@ def run_one(task: dict) -> dict:
     return row
 
 
+def run_batch(tasks: list[dict]) -> list[dict]:
+    """Several runs in one Dask task, one after the other: their rows. Each
+    run writes its own result.json, so a batch cut short (a lost worker,
+    Ctrl-C) keeps the runs it finished, and Dask's retry of it on another
+    worker does not run them again."""
+    return [_finished_row(t) or run_one(t) for t in tasks]
+
+
+def _finished_row(task: dict) -> dict | None:
+    """The row in a run's result.json if the run finished (ok or diverged)."""
+    try:
+        res = json.loads((Path(task['out']) / 'result.json').read_text())
+    except (OSError, ValueError):
+        return None
+    return res if res.get('run') == task['run'] and res.get('status') in FINISHED else None
+
+
+def batch_size(todo: int, workers: int, ros: bool) -> int:
+    """Runs per Dask task by default: 1 for --ros runs (seconds each), else
+    as many as keep TASKS_PER_WORKER tasks per worker, 1..BATCH_MAX."""
+    if ros:
+        return 1
+    return max(1, min(BATCH_MAX, todo // (TASKS_PER_WORKER * max(1, workers))))
+
+
 # ------------------------------------------------------------------ results
 def result_rows(sweep: Sweep, plan: list[Run], done: dict) -> tuple[list[str], list[dict]]:
     """(columns, rows) of results.csv: run, status, reason, saturated, the swept
@@ -261,16 +295,9 @@ def _plan_doc(sweep: Sweep, plan: list[Run], ros: bool) -> dict:
 
 
 def _finished(out: Path, plan: list[Run]) -> dict:
-    done = {}
-    for r in plan:
-        p = out / 'runs' / r.run / 'result.json'
-        try:
-            res = json.loads(p.read_text())
-        except (OSError, ValueError):
-            continue
-        if res.get('status') in FINISHED:
-            done[r.run] = res
-    return done
+    """The finished runs' rows, by run."""
+    rows = {r.run: _finished_row({'run': r.run, 'out': out / 'runs' / r.run}) for r in plan}
+    return {run: row for run, row in rows.items() if row is not None}
 
 
 def _client(workers: int | None, scheduler: str | None):
@@ -290,8 +317,12 @@ def _client(workers: int | None, scheduler: str | None):
 def run_sweep(sweep: Sweep, out: Path, *, ros: bool = False, bags: bool = False,
               workers: int | None = None, scheduler: str | None = None,
               overwrite: bool = False, timeout_s: float = RUN_TIMEOUT_S,
-              progress_stream=sys.stderr, run_figures: bool = False) -> list[dict]:
-    """Run (or resume) a sweep into out; the rows of results.csv."""
+              progress_stream=sys.stderr, run_figures: bool = False,
+              batch: int | None = None) -> list[dict]:
+    """Run (or resume) a sweep into out; the rows of results.csv. ``batch``:
+    runs per Dask task (None: batch_size's choice)."""
+    if batch is not None and batch < 1:
+        raise SweepError(f'batch must be >= 1 run per task, got {batch}')
     out = Path(out).resolve()
     plan = sweep.runs()
     doc = _plan_doc(sweep, plan, ros)
@@ -318,7 +349,7 @@ def run_sweep(sweep: Sweep, out: Path, *, ros: bool = False, bags: bool = False,
     try:
         if todo:
             _dispatch(sweep, out, todo, done, ros, bags, workers, scheduler, timeout_s, progress,
-                      run_figures)
+                      run_figures, batch)
     finally:
         progress.close()
         cols, rows = result_rows(sweep, plan, done)
@@ -337,33 +368,44 @@ def run_sweep(sweep: Sweep, out: Path, *, ros: bool = False, bags: bool = False,
 
 
 def _dispatch(sweep, out, todo, done, ros, bags, workers, scheduler, timeout_s,
-              progress, run_figures=False) -> None:
+              progress, run_figures=False, batch=None) -> None:
     from dask.distributed import as_completed
     client, cluster = _client(workers, scheduler)
     try:
-        _say(f'dask: {len(client.scheduler_info()["workers"])} workers at '
-             f'{client.scheduler.address}')
+        n_workers = len(client.scheduler_info()['workers'])
+        size = batch or batch_size(len(todo), n_workers, ros)
+        _say(f'dask: {n_workers} workers at {client.scheduler.address}'
+             + (f', {size} runs per task' if size > 1 else ''))
         tasks = [{'run': r.run, 'scenario_text': sweep.scenario_text(r),
                   'scenario_file': str(out / 'scenarios' / f'{r.run}.yaml'),
                   'out': str(out / 'runs' / r.run), 'ros': ros, 'bags': bags,
                   'figures': run_figures,
                   'timeout_s': timeout_s} for r in todo]
-        futures = client.map(run_one, tasks, key=[f'rrp3-run-{out}-{t["run"]}' for t in tasks],
+        batches = [tasks[i:i + size] for i in range(0, len(tasks), size)]
+        futures = client.map(run_batch, batches,
+                             key=[f'rrp3-runs-{out}-{b[0]["run"]}-{b[-1]["run"]}' for b in batches],
                              pure=False)
-        by_key = {f.key: t for f, t in zip(futures, tasks)}
+        by_key = {f.key: b for f, b in zip(futures, batches)}
         for fut in as_completed(futures):
             try:
-                res = fut.result()
-            except Exception as e:  # noqa: BLE001 - a lost worker: this run failed, retry later
-                res = {'run': by_key[fut.key]['run'], 'status': 'failed', 'saturated': False,
-                       'reason': f'{type(e).__name__}: {e}', 'metrics': {}}
-            done[res['run']] = res
-            progress.update(res['status'])
+                rows = fut.result()
+            except Exception as e:  # noqa: BLE001 - a lost worker: these runs failed, retry later
+                rows = [_lost(t, e) for t in by_key[fut.key]]
+            for res in rows:
+                done[res['run']] = res
+                progress.update(res['status'])
             fut.release()
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _lost(task: dict, error: Exception) -> dict:
+    """The row of a run whose task did not come back: its result.json if the
+    run finished before (a batch cut short), else failed with the reason."""
+    return _finished_row(task) or {'run': task['run'], 'status': 'failed', 'saturated': False,
+                                   'reason': f'{type(error).__name__}: {error}', 'metrics': {}}
 
 
 def main(argv=None) -> int:
@@ -389,6 +431,9 @@ def main(argv=None) -> int:
     ap.add_argument('--run-timeout', type=float, default=RUN_TIMEOUT_S, metavar='S',
                     help='with --ros: stop a run after S wall seconds; it fails '
                     '(default %(default)g)')
+    ap.add_argument('--batch', type=int, metavar='N',
+                    help='runs per Dask task (default: 1 with --ros; else enough for '
+                    f'{TASKS_PER_WORKER} tasks per worker, at most {BATCH_MAX})')
     ap.add_argument('--overwrite', action='store_true', help='replace what DIR holds')
     ap.add_argument('--list', action='store_true', help='list the shipped sweeps and exit')
     args = ap.parse_args(argv)
@@ -402,6 +447,8 @@ def main(argv=None) -> int:
         ap.error(f'--run-timeout must be > 0 s, got {args.run_timeout:g}')
     if args.workers is not None and args.workers < 1:
         ap.error(f'--workers must be >= 1, got {args.workers}')
+    if args.batch is not None and args.batch < 1:
+        ap.error(f'--batch must be >= 1, got {args.batch}')
     path = Path(args.sweep)
     if not path.exists():
         named = [p for p in shipped_sweeps() if p.stem == args.sweep]
@@ -411,7 +458,8 @@ def main(argv=None) -> int:
         out = args.out or Path('runs') / f'sweep_{path.stem}'
         rows = run_sweep(sweep, out, ros=args.ros, bags=args.bags, workers=args.workers,
                          scheduler=args.scheduler, overwrite=args.overwrite,
-                         timeout_s=args.run_timeout, run_figures=args.run_figures)
+                         timeout_s=args.run_timeout, run_figures=args.run_figures,
+                         batch=args.batch)
     except SweepError as e:
         print(f'[sweep] error: {e}', file=sys.stderr)
         return 2

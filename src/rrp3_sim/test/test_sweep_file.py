@@ -9,7 +9,8 @@ import yaml
 
 from rrp3_sim.processes import executable
 from rrp3_sim.scenario import load_scenario
-from rrp3_sim.sweep import flatten_metrics, run_one, run_sweep
+from rrp3_sim.sweep import (BATCH_MAX, _lost, batch_size, flatten_metrics, run_batch, run_one,
+                            run_sweep)
 from rrp3_sim.sweepfile import SweepError, load_sweep
 
 GRID = {'controller.kf': [0.0005, 0.001, 0.002], 'simulator.wall.stiffness': [1000.0, 4000.0]}
@@ -113,6 +114,45 @@ def test_a_run_that_cannot_start_is_a_failed_row_with_the_reason(tmp_path):
                    'out': str(out), 'ros': True, 'bags': False, 'timeout_s': 60.0})
     assert row['status'] == 'failed' and 'ki' in row['reason'] and 'ScenarioError' in row['reason']
     assert json.loads((out / 'result.json').read_text())['status'] == 'failed'
+
+
+def test_batch_size_keeps_many_tasks_per_worker_and_one_ros_run_each():
+    assert batch_size(9, 2, ros=False) == 1               # a small sweep: a run per task
+    assert batch_size(1000, 2, ros=False) == BATCH_MAX == 20
+    assert batch_size(320, 2, ros=False) == 10            # 32 tasks: 16 per worker
+    assert batch_size(320, 0, ros=False) == 20            # no worker yet: as for one
+    assert batch_size(1000, 2, ros=True) == 1             # ROS runs take seconds each
+
+
+def test_a_batch_runs_its_runs_in_order_and_not_those_a_retry_finds_finished(tmp_path):
+    """Dask retries a lost worker's task elsewhere: the runs of the batch that
+    had finished (their result.json) are not run again; a task that did not
+    come back keeps them too, and fails the others with the reason."""
+    sweep = load_sweep(sweep_file(tmp_path, grid={'controller.kf': [0.001, 0.002, 0.004]}))
+    tasks = [{'run': r.run, 'scenario_text': sweep.scenario_text(r).replace(
+                  'duration: 3.0', 'duration: 0.05'),
+              'scenario_file': str(tmp_path / 'scenarios' / f'{r.run}.yaml'),
+              'out': str(tmp_path / 'runs' / r.run), 'ros': False, 'bags': False,
+              'figures': False, 'timeout_s': 60.0} for r in sweep.runs()]
+    assert all('duration: 0.05' in t['scenario_text'] for t in tasks)
+    done = tmp_path / 'runs' / tasks[1]['run']
+    done.mkdir(parents=True)
+    finished = {'run': tasks[1]['run'], 'status': 'ok', 'reason': '', 'saturated': False,
+                'wall_s': 1.0, 'metrics': {'x': 1.0}}
+    (done / 'result.json').write_text(json.dumps(finished))
+    (done / 'mark').write_text('kept')
+    rows = run_batch(tasks)
+    assert [r['run'] for r in rows] == [t['run'] for t in tasks]
+    assert rows[1] == finished and (done / 'mark').exists()      # not run again
+    for r, t in zip(rows[::2], tasks[::2]):
+        assert r['status'] == 'ok', r
+        assert json.loads((tmp_path / 'runs' / t['run'] / 'result.json').read_text()) == r
+    lost = tmp_path / 'runs' / tasks[0]['run'] / 'result.json'
+    lost.unlink()
+    error = OSError('worker lost')
+    assert _lost(tasks[1], error) == finished
+    assert _lost(tasks[0], error) == {'run': tasks[0]['run'], 'status': 'failed', 'saturated': False,
+                                      'reason': 'OSError: worker lost', 'metrics': {}}
 
 
 def test_metrics_flatten_with_dots_and_list_indices():

@@ -56,11 +56,10 @@ def grid_sweep(tmp_path_factory):
                        [{'metric': 'theory.1.measured', 'theory': 'theory.1.predicted'}])
     sweep = load_sweep(path)
     out = d / 'out'
-    # 9 ROS experiments on 2 workers: ~2 min on an idle machine, 100-170 s per
-    # run under with-load beside other jobs (analysis and figures included).
+    # 9 fast runs on 2 workers, 2 per Dask task (run_batch; 5 tasks).
     signal_timeout(600)
     try:
-        rows = run_sweep(sweep, out, workers=2)
+        rows = run_sweep(sweep, out, workers=2, batch=2)
     finally:
         signal_timeout(0)
     return sweep, out, rows
@@ -149,10 +148,12 @@ def test_a_sweep_on_a_real_dask_scheduler_and_worker(tmp_path):
                                         '--local-directory', str(tmp_path / 'dask_worker')])
         out = tmp_path / 'out'
         res = subprocess.run([executable('sweep'), str(sweep), '--out', str(out), '--ros',
-                              '--scheduler', address, '--workers', '1', '--run-figures'],
+                              '--scheduler', address, '--workers', '1', '--run-figures',
+                              '--batch', '2'],
                              capture_output=True, text=True, timeout=200)
         assert res.returncode == 0, res.stderr + worker.output()
-        assert re.search(rf'dask: 1 workers at {re.escape(address)}', res.stderr), res.stderr
+        assert re.search(rf'dask: 1 workers at {re.escape(address)}, 2 runs per task',
+                         res.stderr), res.stderr
         ok, diverged = read_results(out)
         assert (ok['simulator.initial_velocities.0'], ok['status']) == ('0.0', 'ok'), ok
         assert (diverged['simulator.initial_velocities.0'], diverged['status']) == \
