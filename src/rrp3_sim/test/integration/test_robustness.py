@@ -164,7 +164,10 @@ def itf_topics():
 
 # alone: four realtime nodes and a peer at once. Beside another multi-process
 # test under with-load both were starved (a CI run: this one overran its 240 s,
-# its neighbour's probe fell more than 30 s behind a 1 kHz stream).
+# its neighbour's probe fell more than 30 s behind a 1 kHz stream). The four
+# simulators step at 250 Hz: four at 1 kHz, behind real time under with-load,
+# each ran flat out and starved the peer and the probe, which then heard
+# fewer than 400 states in 60 s (a CI run, and once in two alone runs here).
 @pytest.mark.alone
 @pytest.mark.timeout(240)
 @pytest.mark.parametrize('node', ['controller', 'simulator'])
@@ -179,7 +182,7 @@ def test_twenty_sigints_in_a_row_each_exit_cleanly(ros, node):
         params = {'expected_subscribers': ['']}
     else:
         ros.start('peer', 'controller')
-        params = {'mode': 'realtime', 'expected_subscribers': ['']}
+        params = {'mode': 'realtime', 'rate': 250.0, 'expected_subscribers': ['']}
     for batch in range(5):
         procs = [ros.start(f'{node}{batch}_{i}', node, params=params) for i in range(4)]
         probe.wait_for(lambda: probe.node.count_publishers(topic) >= 4, 60, f'4 {node}s')
