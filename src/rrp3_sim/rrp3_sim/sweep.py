@@ -176,16 +176,17 @@ def run_batch(tasks: list[dict]) -> list[dict]:
     run writes its own result.json, so a batch cut short (a lost worker,
     Ctrl-C) keeps the runs it finished, and Dask's retry of it on another
     worker does not run them again."""
-    return [_finished_row(t) or run_one(t) for t in tasks]
+    return [_finished_row(t['run'], t['out']) or run_one(t) for t in tasks]
 
 
-def _finished_row(task: dict) -> dict | None:
-    """The row in a run's result.json if the run finished (ok or diverged)."""
+def _finished_row(run: str, out) -> dict | None:
+    """The row in run's result.json (in its directory out) if the run
+    finished (ok or diverged)."""
     try:
-        res = json.loads((Path(task['out']) / 'result.json').read_text())
+        res = json.loads((Path(out) / 'result.json').read_text())
     except (OSError, ValueError):
         return None
-    return res if res.get('run') == task['run'] and res.get('status') in FINISHED else None
+    return res if res.get('run') == run and res.get('status') in FINISHED else None
 
 
 def batch_size(todo: int, workers: int, ros: bool) -> int:
@@ -296,7 +297,7 @@ def _plan_doc(sweep: Sweep, plan: list[Run], ros: bool) -> dict:
 
 def _finished(out: Path, plan: list[Run]) -> dict:
     """The finished runs' rows, by run."""
-    rows = {r.run: _finished_row({'run': r.run, 'out': out / 'runs' / r.run}) for r in plan}
+    rows = {r.run: _finished_row(r.run, out / 'runs' / r.run) for r in plan}
     return {run: row for run, row in rows.items() if row is not None}
 
 
@@ -404,8 +405,9 @@ def _dispatch(sweep, out, todo, done, ros, bags, workers, scheduler, timeout_s,
 def _lost(task: dict, error: Exception) -> dict:
     """The row of a run whose task did not come back: its result.json if the
     run finished before (a batch cut short), else failed with the reason."""
-    return _finished_row(task) or {'run': task['run'], 'status': 'failed', 'saturated': False,
-                                   'reason': f'{type(error).__name__}: {error}', 'metrics': {}}
+    return _finished_row(task['run'], task['out']) or {
+        'run': task['run'], 'status': 'failed', 'saturated': False,
+        'reason': f'{type(error).__name__}: {error}', 'metrics': {}}
 
 
 def main(argv=None) -> int:
@@ -447,8 +449,6 @@ def main(argv=None) -> int:
         ap.error(f'--run-timeout must be > 0 s, got {args.run_timeout:g}')
     if args.workers is not None and args.workers < 1:
         ap.error(f'--workers must be >= 1, got {args.workers}')
-    if args.batch is not None and args.batch < 1:
-        ap.error(f'--batch must be >= 1, got {args.batch}')
     path = Path(args.sweep)
     if not path.exists():
         named = [p for p in shipped_sweeps() if p.stem == args.sweep]

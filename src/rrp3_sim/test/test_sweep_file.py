@@ -128,9 +128,9 @@ def test_a_batch_runs_its_runs_in_order_and_not_those_a_retry_finds_finished(tmp
     """Dask retries a lost worker's task elsewhere: the runs of the batch that
     had finished (their result.json) are not run again; a task that did not
     come back keeps them too, and fails the others with the reason."""
-    sweep = load_sweep(sweep_file(tmp_path, grid={'controller.kf': [0.001, 0.002, 0.004]}))
-    tasks = [{'run': r.run, 'scenario_text': sweep.scenario_text(r).replace(
-                  'duration: 3.0', 'duration: 0.05'),
+    sweep = load_sweep(sweep_file(tmp_path, grid={'controller.kf': [0.001, 0.002, 0.004],
+                                                  'duration': [0.05]}))
+    tasks = [{'run': r.run, 'scenario_text': sweep.scenario_text(r),
               'scenario_file': str(tmp_path / 'scenarios' / f'{r.run}.yaml'),
               'out': str(tmp_path / 'runs' / r.run), 'ros': False, 'bags': False,
               'figures': False, 'timeout_s': 60.0} for r in sweep.runs()]
