@@ -134,7 +134,7 @@ def _saturated(metrics: dict, scenario) -> bool:
 
 
 def run_one(task: dict) -> dict:
-    """One run of a sweep, on a worker: its row of results.csv. Never raises
+    """One run of a sweep, on a worker: its row of results.csv (task: make_task's). Never raises
     for the run's own failures (they are its status and reason); writes
     runs/<run>/result.json last, which marks the run finished."""
     from .plant import PlantDiverged
@@ -169,6 +169,17 @@ def run_one(task: dict) -> dict:
     tmp.write_text(json.dumps(row))
     tmp.replace(out / 'result.json')
     return row
+
+
+def make_task(sweep: Sweep, run: Run, out: Path, *, ros: bool = False, bags: bool = False,
+              figures: bool = False, timeout_s: float = RUN_TIMEOUT_S) -> dict:
+    """The task of one run of a sweep into out (what run_one takes): its
+    scenario's text, where that is written (out/scenarios/), its outputs
+    (out/runs/<run>/) and how it runs."""
+    return {'run': run.run, 'scenario_text': sweep.scenario_text(run),
+            'scenario_file': str(Path(out) / 'scenarios' / f'{run.run}.yaml'),
+            'out': str(Path(out) / 'runs' / run.run), 'ros': ros, 'bags': bags,
+            'figures': figures, 'timeout_s': timeout_s}
 
 
 def run_batch(tasks: list[dict]) -> list[dict]:
@@ -377,11 +388,8 @@ def _dispatch(sweep, out, todo, done, ros, bags, workers, scheduler, timeout_s,
         size = batch or batch_size(len(todo), n_workers, ros)
         _say(f'dask: {n_workers} workers at {client.scheduler.address}'
              + (f', {size} runs per task' if size > 1 else ''))
-        tasks = [{'run': r.run, 'scenario_text': sweep.scenario_text(r),
-                  'scenario_file': str(out / 'scenarios' / f'{r.run}.yaml'),
-                  'out': str(out / 'runs' / r.run), 'ros': ros, 'bags': bags,
-                  'figures': run_figures,
-                  'timeout_s': timeout_s} for r in todo]
+        tasks = [make_task(sweep, r, out, ros=ros, bags=bags, figures=run_figures,
+                           timeout_s=timeout_s) for r in todo]
         batches = [tasks[i:i + size] for i in range(0, len(tasks), size)]
         futures = client.map(run_batch, batches,
                              key=[f'rrp3-runs-{out}-{b[0]["run"]}-{b[-1]["run"]}' for b in batches],

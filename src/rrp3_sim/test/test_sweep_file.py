@@ -9,8 +9,8 @@ import yaml
 
 from rrp3_sim.processes import executable
 from rrp3_sim.scenario import load_scenario
-from rrp3_sim.sweep import (BATCH_MAX, _lost, batch_size, flatten_metrics, run_batch, run_one,
-                            run_sweep)
+from rrp3_sim.sweep import (BATCH_MAX, _lost, batch_size, flatten_metrics, make_task, run_batch,
+                            run_one, run_sweep)
 from rrp3_sim.sweepfile import SweepError, load_sweep
 
 GRID = {'controller.kf': [0.0005, 0.001, 0.002], 'simulator.wall.stiffness': [1000.0, 4000.0]}
@@ -110,8 +110,8 @@ def test_a_run_that_cannot_start_is_a_failed_row_with_the_reason(tmp_path):
     text = sweep.scenario_text(run).replace('ki: [0.0, 0.0, 0.0]', 'ki: [0.0, -1.0, 0.0]')
     assert 'ki: [0.0, -1.0, 0.0]' in text
     out = tmp_path / 'runs' / run.run
-    row = run_one({'run': run.run, 'scenario_text': text, 'scenario_file': str(tmp_path / 'r.yaml'),
-                   'out': str(out), 'ros': True, 'bags': False, 'timeout_s': 60.0})
+    row = run_one({**make_task(sweep, run, tmp_path, ros=True, timeout_s=60.0),
+                   'scenario_text': text})
     assert row['status'] == 'failed' and 'ki' in row['reason'] and 'ScenarioError' in row['reason']
     assert json.loads((out / 'result.json').read_text())['status'] == 'failed'
 
@@ -130,10 +130,7 @@ def test_a_batch_runs_its_runs_in_order_and_not_those_a_retry_finds_finished(tmp
     come back keeps them too, and fails the others with the reason."""
     sweep = load_sweep(sweep_file(tmp_path, grid={'controller.kf': [0.001, 0.002, 0.004],
                                                   'duration': [0.05]}))
-    tasks = [{'run': r.run, 'scenario_text': sweep.scenario_text(r),
-              'scenario_file': str(tmp_path / 'scenarios' / f'{r.run}.yaml'),
-              'out': str(tmp_path / 'runs' / r.run), 'ros': False, 'bags': False,
-              'figures': False, 'timeout_s': 60.0} for r in sweep.runs()]
+    tasks = [make_task(sweep, r, tmp_path, timeout_s=60.0) for r in sweep.runs()]
     assert all('duration: 0.05' in t['scenario_text'] for t in tasks)
     done = tmp_path / 'runs' / tasks[1]['run']
     done.mkdir(parents=True)
