@@ -51,12 +51,27 @@ controller:
       target) to the target, in the law's space; 0 = a step.
     validation:
       gt_eq<>: [0.0]
+  robot_description:
+    type: string
+    default_value: ""
+    read_only: true
+    description: >-
+      The robot as URDF text, as robot_state_publisher and ros2_control take it; when non-empty
+      it wins over robot_description_file.
+  tip_link:
+    type: string
+    default_value: ""
+    read_only: true
+    description: >-
+      The URDF link the controlled chain ends at (the end-effector); empty = the URDF's only
+      leaf. Not for a robot YAML (one chain already).
   robot_description_file:
     type: string
     default_value: ""
     read_only: true
     description: >-
-      The robot YAML the controller believes (its model); empty = the packaged robot.yaml.
+      The robot the controller believes (its model): a robot YAML (DH) or a .urdf; empty = the
+      packaged robot.yaml.
       The simulator keeps its own.
   payload_mass:
     type: double

@@ -85,9 +85,9 @@ def defaults(law_name: str) -> dict:
 
 
 def controller_robot(p: dict):
-    """The model the controller believes: robot_description_file (empty: the
-    packaged robot) with payload_mass at the end-effector (raises ParameterValueError)."""
-    return v.robot_model(p['robot_description_file'], p['payload_mass'])
+    """The model the controller believes: robot_description, else
+    robot_description_file (empty: the packaged robot), up to tip_link, with payload_mass at the end-effector (raises ParameterValueError)."""
+    return v.robot_of(p, p['payload_mass'])
 
 
 def check_joint_target(robot, q) -> None:

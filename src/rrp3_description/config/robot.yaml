@@ -17,6 +17,9 @@ ee_frame: ee_link              # the end-effector (n-s-a) frame
 
 gravity: [0.0, 0.0, -9.81]     # m/s^2, in the base frame (z up)
 
+# The rest pose [rad, m, rad]: the simulator's default initial state.
+home: [0.0, -0.15, 0.0]
+
 # base_link -> frame 0: the base column of height l_b.
 base_dh: {a: 0.0, alpha: 0.0, d: 0.15, theta: 0.0}
 

@@ -192,6 +192,16 @@ class RobotParams:
     joints: tuple[JointParams, ...]
     ee_dh: "DHRow | Transform"
     source: str
+    #: The rest pose (n,): robot.yaml's optional ``home``; None = each joint's 0
+    #: clipped into its limits (:attr:`home_positions`).
+    home: "tuple[float, ...] | None" = None
+
+    @property
+    def home_positions(self) -> tuple[float, ...]:
+        """The rest pose: ``home`` if given, else each joint's 0 clipped into its limits."""
+        if self.home is not None:
+            return tuple(self.home)
+        return tuple(min(max(0.0, j.limits.lower), j.limits.upper) for j in self.joints)
 
     @property
     def base_row(self) -> Flat12:
@@ -366,7 +376,8 @@ class _Reader:
                            friction=self.friction(d.get("friction"), f"{path}.friction"))
 
     def robot(self, data: Any) -> RobotParams:
-        d = self.mapping(data, "", {"name", "base_frame", "ee_frame", "gravity", "base_dh", "joints", "ee_dh"})
+        d = self.mapping(data, "", {"name", "base_frame", "ee_frame", "gravity", "base_dh", "joints", "ee_dh"},
+                         {"home"})
         joints_data = d["joints"]
         if not isinstance(joints_data, list) or not joints_data:
             raise self.fail("joints", "a non-empty list of joints", joints_data)
@@ -382,4 +393,17 @@ class _Reader:
                            base_dh=self.dh(d["base_dh"], "base_dh"),
                            joints=joints,
                            ee_dh=self.dh(d["ee_dh"], "ee_dh"),
-                           source=self.source)
+                           source=self.source,
+                           home=self.home(d.get("home"), joints))
+
+    def home(self, value: Any, joints: tuple) -> "tuple[float, ...] | None":
+        """The optional rest pose: one number per joint, inside its limits."""
+        if value is None:
+            return None
+        if not isinstance(value, (list, tuple)) or len(value) != len(joints):
+            raise self.fail("home", f"a list of {len(joints)} numbers (one per joint)", value)
+        q = tuple(self.number(x, f"home[{i}]", angle=j.type == "revolute") for i, (x, j) in enumerate(zip(value, joints)))
+        for i, (x, j) in enumerate(zip(q, joints)):
+            if not j.limits.lower <= x <= j.limits.upper:
+                raise self.fail(f"home[{i}]", f"a position of {j.name} inside [{j.limits.lower:g}, {j.limits.upper:g}]", x)
+        return q

@@ -87,14 +87,32 @@ def rotation(name: str, value) -> np.ndarray:
     return r
 
 
-def robot_model(robot_description_file: str, payload_mass):
-    """The robot model of the parameters robot_description_file ("" = the packaged
-    robot.yaml) and payload_mass [kg, >= 0, a point mass at the end-effector
-    origin added to the last link]; ParameterValueError naming the parameter."""
-    from rrp3_description import load_robot
+def robot_model(robot_description_file: str, payload_mass, robot_description: str = '',
+                tip_link: str = ''):
+    """The robot model of the parameters robot_description (URDF text, as
+    robot_state_publisher and ros2_control take it; when non-empty it wins),
+    else robot_description_file (a robot YAML or a .urdf; "" = the packaged
+    robot.yaml), the chain ending at tip_link ("" = the URDF's only leaf), with
+    payload_mass [kg, >= 0, a point mass at the end-effector origin added to
+    the last link]; ParameterValueError naming the parameter."""
+    from rrp3_description import load_robot, load_robot_description
     mass = scalar('payload_mass', payload_mass, minimum=0.0)
-    try:
-        robot = load_robot(str(robot_description_file) or None)
-    except (OSError, ValueError) as e:
-        raise ParameterValueError(f'robot_description_file: {e}') from None
+    tip = str(tip_link).strip() or None
+    if str(robot_description).strip():
+        try:
+            robot = load_robot_description(str(robot_description), tip_link=tip)
+        except (OSError, ValueError) as e:
+            raise ParameterValueError(f'robot_description: {e}') from None
+    else:
+        try:
+            robot = load_robot(str(robot_description_file) or None, tip_link=tip)
+        except (OSError, ValueError) as e:
+            raise ParameterValueError(f'robot_description_file: {e}') from None
     return robot.with_payload(mass)
+
+
+def robot_of(p: dict, payload_mass=0.0):
+    """robot_model of a node's parameters (dotted names): robot_description,
+    robot_description_file, tip_link."""
+    return robot_model(p['robot_description_file'], payload_mass, p.get('robot_description', ''),
+                       p.get('tip_link', ''))

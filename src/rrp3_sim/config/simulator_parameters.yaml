@@ -45,11 +45,25 @@ simulator:
     description: "qd at t = 0 [rad/s, m/s, rad/s]."
     validation:
       fixed_size<>: [3]
+  robot_description:
+    type: string
+    default_value: ""
+    read_only: true
+    description: >-
+      The robot as URDF text, as robot_state_publisher and ros2_control take it; when non-empty
+      it wins over robot_description_file.
+  tip_link:
+    type: string
+    default_value: ""
+    read_only: true
+    description: >-
+      The URDF link the controlled chain ends at (the end-effector); empty = the URDF's only
+      leaf. Not for a robot YAML (one chain already).
   robot_description_file:
     type: string
     default_value: ""
     read_only: true
-    description: "Robot YAML; empty = the packaged robot.yaml."
+    description: "The simulated robot: a robot YAML (DH) or a .urdf; empty = the packaged robot.yaml."
   payload_mass:
     type: double
     default_value: 0.0

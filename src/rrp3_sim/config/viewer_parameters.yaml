@@ -24,12 +24,26 @@ viewer:
     description: "TCP port, 1..65535; 0 = any free port (the log says which)."
     validation:
       bounds<>: [0, 65535]
+  robot_description:
+    type: string
+    default_value: ""
+    read_only: true
+    description: >-
+      The robot as URDF text, as robot_state_publisher and ros2_control take it; when non-empty
+      it wins over robot_description_file.
+  tip_link:
+    type: string
+    default_value: ""
+    read_only: true
+    description: >-
+      The URDF link the controlled chain ends at (the end-effector); empty = the URDF's only
+      leaf. Not for a robot YAML (one chain already).
   robot_description_file:
     type: string
     default_value: ""
     read_only: true
     description: >-
-      Robot YAML of the simulated arm (the simulator's parameter of the same name); empty = the
+      Robot YAML or .urdf of the simulated arm (the simulator's parameter of the same name); empty = the
       packaged robot.yaml. Gives the URDF and the link frames.
   parameter_nodes:
     type: string_array

@@ -55,7 +55,8 @@ def simulated_robot(settings):
     packaged one) with settings.payload_mass at the end-effector (a payload
     the controller may not know)."""
     from rrp3_ros.validation import robot_model
-    return robot_model(settings.robot_file, settings.payload_mass)
+    return robot_model(settings.robot_file, settings.payload_mass, settings.robot_description,
+                       settings.tip_link)
 
 
 def quaternion(T) -> tuple[float, float, float, float]:

@@ -62,6 +62,8 @@ class SimSettings:
     q0: np.ndarray
     qd0: np.ndarray
     robot_file: str
+    robot_description: str          #: URDF text; wins over robot_file when non-empty
+    tip_link: str
     payload_mass: float
     end_time: float
     command_timeout: float
@@ -107,6 +109,8 @@ def simulator_cross_check(p: dict) -> SimSettings:
         q0=v.vector('initial_positions', p['initial_positions']),
         qd0=v.vector('initial_velocities', p['initial_velocities']),
         robot_file=str(p['robot_description_file']),
+        robot_description=str(p['robot_description']),
+        tip_link=str(p['tip_link']),
         payload_mass=v.scalar('payload_mass', p['payload_mass'], minimum=0.0),
         end_time=v.scalar('end_time', p['end_time'], minimum=0.0),
         command_timeout=v.scalar('command_timeout', p['command_timeout'], positive=True),
@@ -165,7 +169,7 @@ def viewer_cross_check(p: dict) -> dict:
         if not isinstance(n, str) or '/' in n.strip('/') or '.' in n:
             raise ParameterValueError(f'parameter_nodes: {n!r} is not a node name')
     rate = p['frames_rate']
-    robot = v.robot_model(p['robot_description_file'], 0.0)
+    robot = v.robot_of(p)
     return {'host': host.strip(), 'port': port, 'nodes': [n.strip('/') for n in nodes],
             'frames_period_s': 1.0 / rate, 'robot': robot}
 

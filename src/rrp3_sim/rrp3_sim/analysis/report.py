@@ -29,9 +29,9 @@ def _plant_model(scenario):
     """The simulator's robot of the scenario (its file and payload), else the packaged one."""
     if scenario is None:
         return load_robot()
-    from rrp3_ros.validation import robot_model
+    from rrp3_ros.validation import robot_of
     s = scenario.simulator
-    return robot_model(s['robot_description_file'], s['payload_mass'])
+    return robot_of(s, s['payload_mass'])
 
 
 def _true_change(plant, initial):

@@ -92,10 +92,9 @@ def inverse_dynamics_steady_error(believed, actual, q_d, kp, iterations: int = 1
 
 def _models(scenario):
     """(the controller's model, the plant's model) of a scenario."""
-    from rrp3_ros.validation import robot_model
+    from rrp3_ros.validation import robot_of
     c, s = scenario.controller, scenario.simulator
-    return (robot_model(c['robot_description_file'], c['payload_mass']),
-            robot_model(s['robot_description_file'], s['payload_mass']))
+    return robot_of(c, c['payload_mass']), robot_of(s, s['payload_mass'])
 
 
 def _final_error(m, cs, w):

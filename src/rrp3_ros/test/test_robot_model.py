@@ -1,0 +1,32 @@
+"""The robot a node's parameters name: robot_description (URDF text) wins over
+robot_description_file; tip_link picks the chain's end; errors name the parameter."""
+import pytest
+
+from rrp3_description import load_robot
+from rrp3_description.paths import packaged_robot_yaml
+from rrp3_ros.validation import ParameterValueError, robot_model, robot_of
+
+from rrp3_description.urdf import generate_urdf
+
+
+def test_the_urdf_text_wins_over_the_file_and_tip_link_ends_the_chain():
+    xml = generate_urdf(load_robot().params)
+    robot = robot_model(str(packaged_robot_yaml()), 0.0, xml, 'ee_link')   # its DH frames are leaves too
+    assert robot.params.source != str(packaged_robot_yaml()) and robot.n == 3
+    short = robot_of({'robot_description_file': '', 'robot_description': xml, 'tip_link': 'link2'})
+    assert short.n == 2 and short.joint_names == ('joint1', 'joint2')
+
+
+def test_bad_robot_parameters_are_refused_naming_the_parameter():
+    with pytest.raises(ParameterValueError, match=r'^robot_description: .*not well-formed|^robot_description: '):
+        robot_model('', 0.0, '<robot name="x"><link', '')
+    with pytest.raises(ParameterValueError, match=r'^robot_description_file: .*tip_link'):
+        robot_model('', 0.0, '', 'link2')          # a robot YAML is one chain already
+    with pytest.raises(ParameterValueError, match=r"^robot_description: .*'nope'"):
+        robot_model('', 0.0, generate_urdf(load_robot().params), 'nope')
+
+
+def test_the_rest_pose_comes_from_robot_yaml_or_is_zero_clipped_into_the_limits():
+    assert load_robot().home.tolist() == [0.0, -0.15, 0.0]
+    xml = generate_urdf(load_robot().params)
+    assert robot_model('', 0.0, xml, 'ee_link').home.tolist() == [0.0, 0.0, 0.0]   # joint2's range [-0.3, 0] holds 0
