@@ -104,7 +104,12 @@ def check_joint_target(robot, q) -> None:
 
 
 def law_settings(law_cls, robot, p: dict) -> dict:
-    """The law's settings from a full parameter set (raises ParameterValueError)."""
+    """The law's settings from a full parameter set (raises ParameterValueError;
+    a law that cannot run on this arm is refused first, with its reason)."""
+    why = law_cls.unsupported(robot)
+    if why is not None:
+        raise ParameterValueError(f'controller: {law_cls.name} cannot run on {robot.params.name} '
+                                  f'({robot.n} joints: {", ".join(robot.joint_names)}): {why}')
     law = law_cls(robot, **{k: p[k] for k in law_cls.parameters})
     target = v.vector(TARGET[law_cls.space], p[TARGET[law_cls.space]], len(robot.joint_names))
     if law_cls.space == JOINT:

@@ -79,12 +79,15 @@ class _OneState(dict):
 def load_robot(path: str | Path | None = None, base_link: str | None = None, tip_link: str | None = None,
                check_inertia: bool = True) -> "Robot":
     """Load a robot: a robot.yaml (DH; default: the packaged one, see :mod:`.paths`)
-    or a ``.urdf`` file (:mod:`.urdf_loader`: the chain from ``base_link``,
+    or a ``.urdf`` file (a path, or ``package://PKG/REL`` through the ament index) (:mod:`.urdf_loader`: the chain from ``base_link``,
     default the root, to ``tip_link``, default the only leaf).
 
     ``check_inertia=False`` accepts physically invalid link inertias (not
     positive definite, or breaking the triangle inequality) as published.
     """
+    if path is not None:
+        from .paths import resolve_robot_path
+        path = resolve_robot_path(path)
     if path is not None and Path(path).suffix.lower() == ".urdf":
         from .urdf_loader import load_urdf_params
         return Robot(load_urdf_params(path, base_link, tip_link, check_inertia=check_inertia))

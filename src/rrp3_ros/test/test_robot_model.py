@@ -30,3 +30,10 @@ def test_the_rest_pose_comes_from_robot_yaml_or_is_zero_clipped_into_the_limits(
     assert load_robot().home.tolist() == [0.0, -0.15, 0.0]
     xml = generate_urdf(load_robot().params)
     assert robot_model('', 0.0, xml, 'ee_link').home.tolist() == [0.0, 0.0, 0.0]   # joint2's range [-0.3, 0] holds 0
+
+
+def test_a_shipped_robot_is_named_by_its_package_uri():
+    panda = robot_model('package://rrp3_description/urdf/panda.urdf', 0.0)
+    assert panda.n == 7 and panda.joint_names[0] == 'panda_joint1'
+    with pytest.raises(ParameterValueError, match=r'^robot_description_file: .*nothere.urdf'):
+        robot_model('package://rrp3_description/urdf/nothere.urdf', 0.0)

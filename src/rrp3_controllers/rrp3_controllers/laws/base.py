@@ -68,6 +68,13 @@ class ControlLaw(abc.ABC):
         self.robot = robot
         self.reference: Reference = reference or Constant(np.zeros(3))
 
+    @classmethod
+    def unsupported(cls, robot) -> Optional[str]:
+        """Why this law cannot run on ``robot`` (e.g. "a 3-D position task needs
+        at least 3 joints"), or None when it can. The controller refuses such a
+        law at start with this reason. The base law runs on any serial arm."""
+        return None
+
     def set_reference(self, reference: Reference) -> None:
         """Replace the reference (a callable t -> (x_d, xd_d, xdd_d))."""
         self.reference = reference
