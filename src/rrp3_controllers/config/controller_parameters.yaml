@@ -155,9 +155,58 @@ controller:
   orientation_desired:
     type: double_array
     default_value: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
-    description: "R_d of active compliance: 9 numbers, row-major, a rotation matrix."
+    description: >-
+      A rotation matrix, 9 numbers row-major: R_d of active compliance (its compliance frame);
+      the desired end-effector orientation of the operational laws, a 6-D task on an arm of
+      n >= 6 joints (their default [] = a position task).
     validation:
-      fixed_size<>: [9]
+      size_lt<>: [10]
+  orientation_kp:
+    type: double_array
+    default_value: [100.0]
+    description: >-
+      Operational laws with orientation_desired: orientation gains per base-frame axis of the
+      rotation (3 values or one) [N m (PD + gravity) | 1/s^2 (inverse dynamics)].
+    validation:
+      lower_element_bounds<>: [0.0]
+  orientation_kd:
+    type: double_array
+    default_value: [20.0]
+    description: >-
+      Operational laws with orientation_desired: angular-velocity gains (3 values or one)
+      [N m s | 1/s].
+    validation:
+      lower_element_bounds<>: [0.0]
+  task_axes:
+    type: string
+    default_value: xyz
+    description: >-
+      Task-space laws: the regulated components of the end-effector position, distinct
+      letters of "xyz" in any order (components, gains and ~/state in x, y, z order);
+      x_desired stays a 3-D point. An arm of n < 3 joints needs at most n, e.g. xz for a
+      planar arm. Gains per task axis: one value, one per task axis or 3 (x, y, z).
+  q_rest:
+    type: double_array
+    default_value: []
+    description: >-
+      Task-space laws on a redundant arm (n joints > task components): the rest pose of the
+      null-space posture term [rad | m, per joint]; [] = the robot's home pose.
+  posture_kp:
+    type: double_array
+    default_value: [10.0]
+    description: >-
+      Null-space posture stiffness K_Pn per joint (n values or one) [N m/rad | N/m for the
+      PD-type laws, 1/s^2 for the inverse-dynamics ones]; unused unless redundant.
+    validation:
+      lower_element_bounds<>: [0.0]
+  posture_kd:
+    type: double_array
+    default_value: [2.0]
+    description: >-
+      Null-space posture damping K_Dn per joint (n values or one) [N m s/rad | N s/m, or
+      1/s]; unused unless redundant.
+    validation:
+      lower_element_bounds<>: [0.0]
   kp_inner:
     type: double_array
     default_value: [2500.0, 2500.0, 2500.0]
@@ -224,9 +273,19 @@ laws:
   operational_pd_gravity:
     kp: [1000.0, 1000.0, 1000.0] # N/m
     kd: [100.0, 100.0, 100.0]    # N s/m (zeta 0.8-1.1 for the arm's 2-4 kg task-space inertia)
+    orientation_desired: []      # a position task; 9 numbers (n >= 6): a 6-D task
+    orientation_kp: [50.0]       # N m (per rad of the quaternion error)
+    orientation_kd: [5.0]        # N m s
+    posture_kp: [10.0]           # N m/rad | N/m (redundant arms)
+    posture_kd: [2.0]            # N m s/rad | N s/m
   operational_inverse_dynamics:
     kp: [100.0, 100.0, 100.0]    # 1/s^2 (w_n = 10 rad/s)
     kd: [20.0, 20.0, 20.0]       # 1/s (critically damped)
+    orientation_desired: []      # a position task; 9 numbers (n >= 6): a 6-D task
+    orientation_kp: [100.0]      # 1/s^2
+    orientation_kd: [20.0]       # 1/s
+    posture_kp: [25.0]           # 1/s^2 (redundant arms: w_n = 5 rad/s)
+    posture_kd: [10.0]           # 1/s (critically damped)
   compliance:
     kp: [1000.0, 1000.0, 1000.0] # N/m (passive: base axes; active: desired-frame axes)
     kd: [100.0, 100.0, 100.0]    # N s/m
@@ -236,32 +295,44 @@ laws:
     kd: [40.0, 40.0, 40.0]       # N s/m (free space: critically damped)
     kf: [0.001, 0.001, 0.001]    # m/N
     ki: [0.01, 0.01, 0.01]       # m/(N s): PI; [0, 0, 0] gives the P scheme
+    posture_kp: [25.0]           # 1/s^2 (redundant arms: w_n = 5 rad/s)
+    posture_kd: [10.0]           # 1/s
   force_inner_velocity:
     md: [1.0, 1.0, 1.0]          # kg
     kp: [400.0, 400.0, 400.0]    # N/m
     kd: [30.0, 30.0, 30.0]       # N s/m
     kf: [0.001, 0.001, 0.001]    # m/N (K_P K_F = 0.4: w = 14-45 rad/s for K = 500-5000 N/m)
+    posture_kp: [25.0]           # 1/s^2 (redundant arms: w_n = 5 rad/s)
+    posture_kd: [10.0]           # 1/s
   parallel_force_position:
     md: [1.0, 1.0, 1.0]          # kg
     kp: [400.0, 400.0, 400.0]    # N/m
     kd: [40.0, 40.0, 40.0]       # N s/m
     kf: [0.001, 0.001, 0.001]    # m/N
     ki: [0.01, 0.01, 0.01]       # m/(N s)
+    posture_kp: [25.0]           # 1/s^2 (redundant arms: w_n = 5 rad/s)
+    posture_kd: [10.0]           # 1/s
   impedance:
     md: [1.0, 1.0, 1.0]          # kg
     kd: [28.0, 28.0, 28.0]       # N s/m (free space: zeta 0.7)
     kp: [400.0, 400.0, 400.0]    # N/m (free space: w_n = 20 rad/s)
+    posture_kp: [25.0]           # 1/s^2 (redundant arms: w_n = 5 rad/s)
+    posture_kd: [10.0]           # 1/s
   admittance:
     md: [5.0, 5.0, 5.0]          # kg: the impedance filter (admittance.mass)
     kd: [140.0, 140.0, 140.0]    # N s/m (free space: zeta 0.7; admittance.damping_ratio)
     kp: [400.0, 400.0, 400.0]    # N/m (admittance.stiffness)
     kp_inner: [2500.0, 2500.0, 2500.0]   # 1/s^2: the inner motion loop (w_n = 50 rad/s)
     kd_inner: [100.0, 100.0, 100.0]      # 1/s (critically damped)
+    posture_kp: [25.0]           # 1/s^2 (redundant arms: w_n = 5 rad/s)
+    posture_kd: [10.0]           # 1/s
   hybrid_force_motion:
     kp: [100.0, 100.0, 100.0]    # 1/s^2, motion subspace (w_n = 10 rad/s)
     kd: [20.0, 20.0, 20.0]       # 1/s (critically damped)
     force_kp: 0.4                # m/(s^2 N): w = 14-45 rad/s for K = 500-5000 N/m
     force_kd: 30.0               # 1/s
+    posture_kp: [25.0]           # 1/s^2 (redundant arms: w_n = 5 rad/s)
+    posture_kd: [10.0]           # 1/s
   adaptive:
     kd: [20.0, 40.0, 5.0]        # N m s/rad, N s/m, N m s/rad
     lambda: [5.0, 5.0, 5.0]      # 1/s

@@ -83,7 +83,13 @@ class ValidatedParameters(Generic[T]):
                   for name, p in schema.params.items()}
         self._warn_unknown()
         for name, p in schema.params.items():
-            node.declare_parameter(name, values[name], descriptor(p), ignore_override=True)
+            if values[name] == [] and p.type.endswith('_array'):
+                # rclpy types an empty list as a byte array: declare the type, then set [].
+                from rclpy.parameter import Parameter
+                node.declare_parameter(name, self._types[name], descriptor(p), ignore_override=True)
+                node.set_parameters([Parameter(name, self._types[name], [])])
+            else:
+                node.declare_parameter(name, values[name], descriptor(p), ignore_override=True)
         node.add_pre_set_parameters_callback(self._pre_set)
         self.values = {n: node.get_parameter(n).value for n in schema.params}
         self.values = {n: st.typed(n, schema.params[n].type, v) for n, v in self.values.items()}

@@ -26,7 +26,8 @@ class Adaptive(ControlLaw):
     dynamics linear in the ten inertial parameters of each link: mass, first
     moments m c, inertia about the link frame's origin); pi^(0) is the
     parameters of the model the controller believes (robot_description_file,
-    payload_mass), F(q') that model's friction (not adapted). With
+    payload_mass), F(q') that model's friction (not adapted). Any number of
+    joints; a model with motor terms is refused (unsupported). With
     V = 1/2 sigma^T B sigma + 1/2 q~^T Lambda K_D q~ + 1/2 pi~^T K_pi pi~,
     V' = -q~'^T K_D q~' - q~^T Lambda K_D Lambda q~ <= 0: the tracking error
     goes to zero whatever the model error; pi^ need not converge to pi.
@@ -41,6 +42,16 @@ class Adaptive(ControlLaw):
     name = 'adaptive'
     space = JOINT
     parameters = ('kd', 'lambda', 'adaptation_gain', 'q_desired')
+
+    @classmethod
+    def unsupported(cls, robot) -> Optional[str]:
+        """Any serial arm whose model the regressor covers: links only (the
+        regressor has no motor terms, gear ratios or rotor inertias)."""
+        try:
+            inertial_parameters(robot)
+        except ValueError as e:
+            return f'the Slotine-Li regressor needs a model without motors: {e}'
+        return None
 
     def __init__(self, robot, kd, adaptation_gain, q_desired=None, reference=None,
                  **gains) -> None:

@@ -10,7 +10,7 @@ from rrp3_description import RepresentationSingularityError
 from rrp3_ros import validation as v
 from ..trajectory import components
 from .base import LawOutput, Measurement
-from .task import TaskSpaceLaw, diagonal_gains, mat_mat, mat_vec
+from .task import TaskSpaceLaw, mat_mat, mat_vec
 
 MODES = ('passive', 'active')
 IDENTITY = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
@@ -68,17 +68,27 @@ class Compliance(TaskSpaceLaw):
     active); R_d: a rotation matrix, 9 numbers row-major. The error left at rest
     lies along the direction in which the wall acts (the report's observation)
     when that direction is a principal axis of the stiffness.
+
+    Any other arm (task.py): task_axes picks rows of J_P (passive: base axes)
+    or of J_Ad = R_d^T J_P (active: desired-frame axes); a redundant arm adds
+    the posture term (I - J^T J^+T) (K_Pn (q_rest - q) - K_Dn q'). R_d here is
+    the compliance frame (orientation_desired must be 9 numbers): the law has
+    no orientation task. ~/state: the task_axes components of the base-frame
+    x_d, x_e and x_d - x_e.
     """
 
     name = 'compliance'
-    parameters = ('kp', 'kd', 'compliance_mode', 'orientation_desired', 'x_desired')
+    parameters = ('kp', 'kd', 'compliance_mode', 'orientation_desired',
+                  'x_desired') + TaskSpaceLaw.task_parameters
 
     def __init__(self, robot, kp, kd, compliance_mode='passive', orientation_desired=IDENTITY,
-                 x_desired=None, reference=None) -> None:
-        super().__init__(robot, reference, x_desired)
-        self.kp = diagonal_gains('kp', kp)
-        self.kd = diagonal_gains('kd', kd)
+                 x_desired=None, reference=None, **task) -> None:
+        super().__init__(robot, reference, x_desired, **task)
+        self.kp = self._gains('kp', kp)
+        self.kd = self._gains('kd', kd)
         self.mode = v.choice('compliance_mode', compliance_mode, MODES)
+        if not np.size(orientation_desired):
+            orientation_desired = IDENTITY       # empty: the base frame (passive = active)
         self.R_d = v.rotation('orientation_desired', orientation_desired)
         self.R_dT = self.R_d.T.copy()
         self._kp, self._kd = self.kp.tolist(), self.kd.tolist()
@@ -98,4 +108,4 @@ class Compliance(TaskSpaceLaw):
                                  self._kp, self._kd)
         else:
             u = self._pd_gravity(q, qd, J, e, self._kp, self._kd)
-        return LawOutput(u, x_d, x, e)
+        return LawOutput(u, *self._published(x_d, x, e))

@@ -22,7 +22,10 @@ n with 10 N means f_desired = 10 n.
 
 Units: M_d [kg], K_D [N s/m], K_P [N/m], K_F [m/N], K_I [m/(N s)]; all
 diagonal, per base-frame axis. J is the 3x3 position Jacobian, inverted with
-the damped inverse of task.robust_solve near singularities.
+the damped inverse of task.robust_solve near singularities. Any other arm
+(task.py): the task_axes rows of these 3-D terms, the damped inverse or, on a
+redundant arm, the dynamically consistent J# with the null-space posture
+acceleration; the force integrator and f_desired stay 3-D (base frame).
 """
 from __future__ import annotations
 
@@ -34,8 +37,7 @@ import numpy as np
 from rrp3_ros import validation as v
 from ..trajectory import components
 from .base import LawOutput, Measurement, floats
-from .task import (TaskSpaceLaw, clip_effort, diagonal_gains, mat_t_vec, mat_vec,
-                   solve_components)
+from .task import TaskSpaceLaw, inner_motion_loop, mat_vec  # noqa: F401 (inner_motion_loop: re-exported)
 
 #: Anti-windup: each axis of the integral term K_I int (f_d - f_e) dt, a
 #: displacement of x_F, is clamped to +- this [m] (the prismatic stroke is 0.3 m).
@@ -52,35 +54,18 @@ def force_floats(law: str, m: Measurement) -> list:
     return floats(m.force)
 
 
-def inner_motion_loop(robot, dynamics, q: list, qd: list, J: list, bias: list, xdd: list,
-                      f: list) -> list:
-    """u = B y + n + J^T f_e, y = J^-1 (xdd - J' q') (Siciliano eqs. 9.50-9.51, clipped):
-    with an exact model the end-effector's acceleration is xdd [m/s^2, base
-    frame] whatever the measured contact force f (sensor convention, f_e = -f).
-
-    On floats (see task.py): q, qd, the bias J' q' (task.TaskSpaceLaw._task_state),
-    xdd and f 3 numbers each, J 9 (row-major); ``dynamics`` is the robot's
-    'newton_euler' kernel.
-    """
-    y = solve_components(J, [xdd[i] - bias[i] for i in range(3)])
-    # B y + n - J_P^T f = B y + n + J^T f_e: the same as
-    # robot.inverse_dynamics(q, q', y, f_ext=f), without a second pass over the chain.
-    tau, jf = dynamics(q, qd, y), mat_t_vec(J, f)
-    return clip_effort(robot, [tau[i] - jf[i] for i in range(3)])
-
-
 class ForceLaw(TaskSpaceLaw):
     """What the force laws share: f_desired, the force measurement, the inner loop."""
 
     needs_force = True
 
     def __init__(self, robot, kp, kd, kf, md, f_desired, x_desired=None,
-                 reference=None) -> None:
-        super().__init__(robot, reference, x_desired)
-        self.kp = diagonal_gains('kp', kp)
-        self.kd = diagonal_gains('kd', kd)
-        self.kf = diagonal_gains('kf', kf)
-        self.md = v.vector('md', md, 3, positive=True)
+                 reference=None, **task) -> None:
+        super().__init__(robot, reference, x_desired, **task)
+        self.kp = self._gains('kp', kp)
+        self.kd = self._gains('kd', kd)
+        self.kf = self._gains('kf', kf)
+        self.md = self._gains('md', md, positive=True, fill=1.0)
         self.f_desired = v.vector('f_desired', f_desired, 3)
         # The laws run on floats (see task.py).
         self._kp, self._kd, self._kf = self.kp.tolist(), self.kd.tolist(), self.kf.tolist()
@@ -98,8 +83,7 @@ class ForceLaw(TaskSpaceLaw):
         """u = B y + n + J^T f_e with y = J^-1 (M_d^-1 a - J' q') (eqs. 9.50-9.51),
         on floats (J: 9 numbers row-major, the others 3)."""
         md = self._md
-        return inner_motion_loop(self.robot, self._dynamics, q, qd, J, bias,
-                                 [a[i] / md[i] for i in range(3)], f)
+        return self._inner_motion(q, qd, J, bias, [a[i] / md[i] for i in range(3)], f)
 
 
 class _Integrator:
@@ -147,12 +131,13 @@ class ForceInnerPosition(ForceLaw):
     """
 
     name = 'force_inner_position'
-    parameters = ('kp', 'kd', 'kf', 'ki', 'md', 'f_desired', 'x_desired')
+    parameters = ('kp', 'kd', 'kf', 'ki', 'md', 'f_desired',
+                  'x_desired') + TaskSpaceLaw.task_parameters
 
     def __init__(self, robot, kp, kd, kf, ki, md, f_desired, x_desired=None,
-                 reference=None) -> None:
-        super().__init__(robot, kp, kd, kf, md, f_desired, x_desired, reference)
-        self.ki = diagonal_gains('ki', ki)
+                 reference=None, **task) -> None:
+        super().__init__(robot, kp, kd, kf, md, f_desired, x_desired, reference, **task)
+        self.ki = self._gains('ki', ki)
         self._ki = self.ki.tolist()
         self.integrator = _Integrator()
 
@@ -177,7 +162,8 @@ class ForceInnerPosition(ForceLaw):
         v, kp, kd = mat_vec(J, qd), self._kp, self._kd
         a = [kp[i] * (x_F[i] - x[i]) - kd[i] * v[i] for i in range(3)]
         u = self._inner(q, qd, J, bias, a, fl)
-        return LawOutput(u, x_d, x, [a - b for a, b in zip(x_d, x)], self._fd, fl)
+        return LawOutput(u, *self._published(x_d, x, [a - b for a, b in zip(x_d, x)]),
+                         self._fd, fl)
 
 
 class ParallelForcePosition(ForceInnerPosition):
@@ -207,7 +193,7 @@ class ParallelForcePosition(ForceInnerPosition):
         x_F, v, kp, kd = self._x_force(m.t, fl), mat_vec(J, qd), self._kp, self._kd
         a = [kp[i] * (e[i] + x_F[i]) - kd[i] * v[i] for i in range(3)]
         u = self._inner(q, qd, J, bias, a, fl)
-        return LawOutput(u, x_d, x, e, self._fd, fl)
+        return LawOutput(u, *self._published(x_d, x, e), self._fd, fl)
 
 
 class ForceInnerVelocity(ForceLaw):
@@ -233,11 +219,11 @@ class ForceInnerVelocity(ForceLaw):
     """
 
     name = 'force_inner_velocity'
-    parameters = ('kp', 'kd', 'kf', 'md', 'f_desired', 'x_desired')
+    parameters = ('kp', 'kd', 'kf', 'md', 'f_desired', 'x_desired') + TaskSpaceLaw.task_parameters
 
     def __init__(self, robot, kp, kd, kf, md, f_desired, x_desired=None,
-                 reference=None) -> None:
-        super().__init__(robot, kp, kd, kf, md, f_desired, x_desired, reference)
+                 reference=None, **task) -> None:
+        super().__init__(robot, kp, kd, kf, md, f_desired, x_desired, reference, **task)
         self._direction()
 
     def set_force_desired(self, f) -> None:
@@ -262,4 +248,4 @@ class ForceInnerVelocity(ForceLaw):
         v = mat_vec(J, qd)
         a = [s[i] * sf + position_term[i] - s[i] * sp - kd[i] * v[i] for i in range(3)]
         u = self._inner(q, qd, J, bias, a, fl)
-        return LawOutput(u, x_d, x, e, self._fd, fl)
+        return LawOutput(u, *self._published(x_d, x, e), self._fd, fl)

@@ -15,6 +15,11 @@ impedance and admittance come to rest where K_P (x_d - x_e) = -f =
     x_e = (K_P + K)^-1 (K_P x_d + K x_r)          (springs in series)
 
 and x_e = x_d in the wall's plane (the equilibrium of eq. 9.3's passive compliance).
+
+Any other arm (task.py): the 3-D terms below are computed as on the report's
+arm and the task_axes rows kept (y from the damped inverse, or the
+dynamically consistent J# with the null-space posture acceleration on a
+redundant arm); the contact force is compensated through the full 3 x n J_P^T.
 """
 from __future__ import annotations
 
@@ -26,8 +31,8 @@ import numpy as np
 from rrp3_ros import validation as v
 from .base import LawOutput, Measurement
 from ..trajectory import components
-from .force import MAX_DT, force_floats, inner_motion_loop
-from .task import TaskSpaceLaw, diagonal_gains, mat_vec
+from .force import MAX_DT, force_floats
+from .task import TaskSpaceLaw, mat_vec
 
 
 class Impedance(TaskSpaceLaw):
@@ -49,13 +54,13 @@ class Impedance(TaskSpaceLaw):
 
     name = 'impedance'
     needs_force = True
-    parameters = ('md', 'kd', 'kp', 'x_desired')
+    parameters = ('md', 'kd', 'kp', 'x_desired') + TaskSpaceLaw.task_parameters
 
-    def __init__(self, robot, md, kd, kp, x_desired=None, reference=None) -> None:
-        super().__init__(robot, reference, x_desired)
-        self.md = v.vector('md', md, 3, positive=True)
-        self.kd = diagonal_gains('kd', kd)
-        self.kp = diagonal_gains('kp', kp)
+    def __init__(self, robot, md, kd, kp, x_desired=None, reference=None, **task) -> None:
+        super().__init__(robot, reference, x_desired, **task)
+        self.md = self._gains('md', md, positive=True, fill=1.0)
+        self.kd = self._gains('kd', kd)
+        self.kp = self._gains('kp', kp)
         self._md, self._kd, self._kp = self.md.tolist(), self.kd.tolist(), self.kp.tolist()
 
     def compute(self, m: Measurement) -> LawOutput:
@@ -67,8 +72,8 @@ class Impedance(TaskSpaceLaw):
         e = [x_d[i] - x[i] for i in range(3)]
         xdd = [xdd_d[i] + (kd[i] * (xd_d[i] - v[i]) + kp[i] * e[i] + fl[i]) / md[i]
                for i in range(3)]
-        u = inner_motion_loop(self.robot, self._dynamics, q, qd, J, bias, xdd, fl)
-        return LawOutput(u, x_d, x, e, None, fl)
+        u = self._inner_motion(q, qd, J, bias, xdd, fl)
+        return LawOutput(u, *self._published(x_d, x, e), None, fl)
 
 
 class Admittance(TaskSpaceLaw):
@@ -91,16 +96,17 @@ class Admittance(TaskSpaceLaw):
 
     name = 'admittance'
     needs_force = True
-    parameters = ('md', 'kd', 'kp', 'kp_inner', 'kd_inner', 'x_desired')
+    parameters = ('md', 'kd', 'kp', 'kp_inner', 'kd_inner',
+                  'x_desired') + TaskSpaceLaw.task_parameters
 
     def __init__(self, robot, md, kd, kp, kp_inner, kd_inner, x_desired=None,
-                 reference=None) -> None:
-        super().__init__(robot, reference, x_desired)
-        self.md = v.vector('md', md, 3, positive=True)
-        self.kd = diagonal_gains('kd', kd)
-        self.kp = diagonal_gains('kp', kp)
-        self.kp_inner = diagonal_gains('kp_inner', kp_inner)
-        self.kd_inner = diagonal_gains('kd_inner', kd_inner)
+                 reference=None, **task) -> None:
+        super().__init__(robot, reference, x_desired, **task)
+        self.md = self._gains('md', md, positive=True, fill=1.0)
+        self.kd = self._gains('kd', kd)
+        self.kp = self._gains('kp', kp)
+        self.kp_inner = self._gains('kp_inner', kp_inner)
+        self.kd_inner = self._gains('kd_inner', kd_inner)
         self._md, self._kd, self._kp = self.md.tolist(), self.kd.tolist(), self.kp.tolist()
         self._kp_inner, self._kd_inner = self.kp_inner.tolist(), self.kd_inner.tolist()
         self.reset()
@@ -140,8 +146,9 @@ class Admittance(TaskSpaceLaw):
         v, ki, kdi = mat_vec(J, qd), self._kp_inner, self._kd_inner
         xdd = [(xdd_d[i] - zdd[i]) + kdi[i] * ((xd_d[i] - zd[i]) - v[i])
                + ki[i] * ((x_d[i] - z[i]) - x[i]) for i in range(3)]
-        u = inner_motion_loop(self.robot, self._dynamics, q, qd, J, bias, xdd, fl)
-        return LawOutput(u, x_d, x, [x_d[i] - x[i] for i in range(3)], None, fl)
+        u = self._inner_motion(q, qd, J, bias, xdd, fl)
+        return LawOutput(u, *self._published(x_d, x, [x_d[i] - x[i] for i in range(3)]),
+                         None, fl)
 
 
 def unit_normal(constraint: np.ndarray, f_desired: np.ndarray) -> np.ndarray:
@@ -184,13 +191,13 @@ class HybridForceMotion(TaskSpaceLaw):
     name = 'hybrid_force_motion'
     needs_force = True
     parameters = ('kp', 'kd', 'force_kp', 'force_kd', 'f_desired', 'constraint_normal',
-                  'x_desired')
+                  'x_desired') + TaskSpaceLaw.task_parameters
 
     def __init__(self, robot, kp, kd, force_kp, force_kd, f_desired, constraint_normal,
-                 x_desired=None, reference=None) -> None:
-        super().__init__(robot, reference, x_desired)
-        self.kp = diagonal_gains('kp', kp)
-        self.kd = diagonal_gains('kd', kd)
+                 x_desired=None, reference=None, **task) -> None:
+        super().__init__(robot, reference, x_desired, **task)
+        self.kp = self._gains('kp', kp)
+        self.kd = self._gains('kd', kd)
         self.force_kp = v.scalar('force_kp', force_kp, minimum=0.0)
         self.force_kd = v.scalar('force_kd', force_kd, minimum=0.0)
         self.f_desired = v.vector('f_desired', f_desired, 3)
@@ -223,8 +230,8 @@ class HybridForceMotion(TaskSpaceLaw):
         force = (self.force_kp * ((fl[0] - fd[0]) * n[0] + (fl[1] - fd[1]) * n[1]
                                   + (fl[2] - fd[2]) * n[2])
                  - self.force_kd * (xd[0] * n[0] + xd[1] * n[1] + xd[2] * n[2]))
-        u = inner_motion_loop(self.robot, self._dynamics, q, qd, J, bias,
-                              [motion[i] + force * n[i] for i in range(3)], fl)
+        u = self._inner_motion(q, qd, J, bias, [motion[i] + force * n[i] for i in range(3)], fl)
         px, nx = mat_vec(P, x_d), n[0] * x[0] + n[1] * x[1] + n[2] * x[2]
         reference = [px[i] + n[i] * nx for i in range(3)]
-        return LawOutput(u, reference, x, [reference[i] - x[i] for i in range(3)], fd, fl)
+        return LawOutput(u, *self._published(reference, x, [reference[i] - x[i] for i in range(3)]),
+                         fd, fl)
