@@ -282,8 +282,8 @@ laws:
     kp: [100.0, 100.0, 100.0]    # 1/s^2 (w_n = 10 rad/s)
     kd: [20.0, 20.0, 20.0]       # 1/s (critically damped)
     orientation_desired: []      # a position task; 9 numbers (n >= 6): a 6-D task
-    orientation_kp: [100.0]      # 1/s^2
-    orientation_kd: [20.0]       # 1/s
+    orientation_kp: [200.0]      # 1/s^2 (e_O ~ theta / 2: w_n = sqrt(200 / 2) = 10 rad/s)
+    orientation_kd: [20.0]       # 1/s (critically damped)
     posture_kp: [25.0]           # 1/s^2 (redundant arms: w_n = 5 rad/s)
     posture_kd: [10.0]           # 1/s (critically damped)
   compliance:

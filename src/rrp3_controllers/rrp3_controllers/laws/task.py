@@ -150,9 +150,13 @@ def quaternion(R) -> np.ndarray:
 
 def orientation_error(R_d, R_e) -> np.ndarray:
     """e_O = eta_e eps_d - eta_d eps_e - S(eps_d) eps_e (Siciliano eq. 3.91), base frame:
-    zero iff R_e = R_d; = sin(theta / 2) times the axis of R_d R_e^T."""
-    qd, qe = quaternion(R_d), quaternion(R_e)
-    return qe[0] * qd[1:] - qd[0] * qe[1:] - np.cross(qd[1:], qe[1:])
+    the vector part of Q_d * Q_e^-1, that is of the quaternion of R_d R_e^T, taken
+    with eta >= 0 so that the error is sin(theta / 2) times the axis of the
+    shorter rotation from R_e to R_d (|theta| <= pi; the two quaternions of
+    R_e and R_d are thus consistently signed, even where eta_d = 0). Zero iff
+    R_e = R_d."""
+    R_d, R_e = np.asarray(R_d, dtype=float), np.asarray(R_e, dtype=float)
+    return quaternion(R_d @ R_e.T)[1:]
 
 
 def rotation_vector(R) -> np.ndarray:
