@@ -255,3 +255,19 @@ def test_use_sim_time_can_be_set_while_a_control_spin_waits(make_node):
         n = len(got)
         pub.publish(Float64(data=9.0))
         until(lambda: len(got) > n, f'a control message after the in-process set {value}')
+
+
+def test_an_empty_array_default_is_declared_with_its_type(make_node):
+    """rclpy types [] as a byte array: a double_array whose default is [] (the
+    controller's q_rest, the operational laws' orientation_desired) is declared
+    as a double array holding [], and takes a value of its type later."""
+    from rclpy.parameter import Parameter
+    schema = parse_schema({'params_test': {
+        'rest': {'type': 'double_array', 'default_value': [], 'description': 'a pose'}}})
+    node = make_node()
+    params = ValidatedParameters(node, schema, dict)
+    assert params.values['rest'] == [] and list(node.get_parameter('rest').value) == []
+    assert node.get_parameter('rest').type_ == Parameter.Type.DOUBLE_ARRAY
+    result = node.set_parameters([Parameter('rest', Parameter.Type.DOUBLE_ARRAY, [0.5, 1.0])])
+    assert result[0].successful, result[0].reason
+    assert params.values['rest'] == [0.5, 1.0]
