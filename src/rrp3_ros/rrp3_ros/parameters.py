@@ -49,13 +49,17 @@ def given_value(node, p: st.Param):
     """The value of p at start: the one given (-p, a params file, the node's
     parameter_overrides), else its default. Declared dynamically typed, so
     that rclpy applies an override of any type, read, and undeclared again:
-    the node then declares it with its type. ParameterValueError for a given
-    value without a type (``-p x:=[]``: rclpy types an empty list as no value)."""
+    the node then declares it with its type. rclpy gives an empty list
+    (``-p x:=[]``, ``x: []`` in a params file) no type: for a numeric or bool
+    array it is the empty array (the schema then checks its size); for a
+    string array ParameterValueError (``[""]`` means none there)."""
     from rcl_interfaces.msg import ParameterDescriptor
     from rclpy.parameter import Parameter
     param = node.declare_parameter(p.name, p.default, ParameterDescriptor(dynamic_typing=True))
     node.undeclare_parameter(p.name)
     if param.type_ == Parameter.Type.NOT_SET:
+        if p.type in ('bool_array', 'int_array', 'double_array'):
+            return []           # an empty list (a params file's `[]`): the schema checks it
         raise ParameterValueError(
             f'{p.name} must be of type {p.type}, got no value (ROS 2 gives an empty list [] no '
             'type' + (': [""] for none' if p.type == 'string_array' else '') + ')')

@@ -271,3 +271,19 @@ def test_an_empty_array_default_is_declared_with_its_type(make_node):
     result = node.set_parameters([Parameter('rest', Parameter.Type.DOUBLE_ARRAY, [0.5, 1.0])])
     assert result[0].successful, result[0].reason
     assert params.values['rest'] == [0.5, 1.0]
+
+
+def test_an_empty_list_given_for_a_numeric_array_is_the_empty_array(make_node):
+    """`-p rest:=[]` or a params file's `rest: []` reaches rclpy without a type
+    (an override of type NOT_SET): for a double array it is [], then checked by
+    the schema like any value."""
+    from rclpy.parameter import Parameter
+    schema = parse_schema({'params_test': {
+        'rest': {'type': 'double_array', 'default_value': [1.0], 'description': 'a pose'},
+        'three': {'type': 'double_array', 'default_value': [1.0, 2.0, 3.0], 'description': 'x',
+                  'validation': {'fixed_size<>': [3]}}}})
+    params = ValidatedParameters(make_node(rest=None), schema, dict)      # value None: NOT_SET
+    assert params.values['rest'] == []
+    with pytest.raises(ParameterValueError, match='three must have 3 values'):
+        ValidatedParameters(make_node(three=None), schema, dict)
+    assert Parameter('x', value=None).type_ == Parameter.Type.NOT_SET
