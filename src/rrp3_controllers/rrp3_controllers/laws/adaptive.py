@@ -12,7 +12,7 @@ from rrp3_ros import validation as v
 from ..trajectory import Constant, components
 from .base import JOINT, ControlLaw, LawOutput, Measurement, floats
 from .force import MAX_DT
-from .task import clip_effort
+from .task import clip_effort, joint_values
 
 
 class Adaptive(ControlLaw):
@@ -32,7 +32,8 @@ class Adaptive(ControlLaw):
     V' = -q~'^T K_D q~' - q~^T Lambda K_D Lambda q~ <= 0: the tracking error
     goes to zero whatever the model error; pi^ need not converge to pi.
 
-    kd = K_D per joint [N m s/rad | N s/m], lambda = Lambda per joint [1/s],
+    kd = K_D per joint [N m s/rad | N s/m], lambda = Lambda per joint [1/s]
+    (n values, or one for every joint),
     adaptation_gain = K_pi^-1, one value per kind of inertial parameter
     (m, m c_x, m c_y, m c_z, I_xx, I_xy, I_xz, I_yy, I_yz, I_zz), the same
     for every link. pi^ is integrated over the stamp differences (explicit
@@ -60,8 +61,8 @@ class Adaptive(ControlLaw):
         if reference is None and q_desired is not None:
             reference = Constant(v.vector('q_desired', q_desired, robot.n))
         super().__init__(robot, reference)
-        self.kd = v.gains('kd', kd, robot.n)
-        self.lam = v.gains('lambda', gains['lambda'], robot.n)
+        self.kd = joint_values('kd', kd, robot.n)
+        self.lam = joint_values('lambda', gains['lambda'], robot.n)
         gamma = v.gains('adaptation_gain', adaptation_gain, PARAMETERS_PER_LINK)
         self.gamma = np.tile(gamma, robot.n)
         try:

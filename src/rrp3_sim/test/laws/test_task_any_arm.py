@@ -16,9 +16,11 @@ import yaml
 
 from rrp3_description import load_robot
 from rrp3_controllers.laws import LAWS, TASK, Measurement
+from rrp3_controllers.trajectory import point_to_point
 from rrp3_controllers.laws.task import (damped_pinv, damping, dynamically_consistent_inverse,
                                         orientation_error, quaternion, rotation_vector)
 from rrp3_ros.validation import ParameterValueError
+from rrp3_sim.wall import Wall
 
 PANDA = 'package://rrp3_description/urdf/panda.urdf'
 #: Franka's "ready" pose: every joint well inside its limits (the Panda's
@@ -126,6 +128,30 @@ def test_panda_6d_task_reaches_position_and_orientation(panda, defaults, simulat
     assert run.error.shape[1] == 6
     np.testing.assert_allclose(run.error[0, 3:], [0.0, 0.0, 0.3], atol=1e-9)
     np.testing.assert_allclose(run.x[-1, 3:], rotation_vector(T[:3, :3]), atol=1e-12)
+
+
+@pytest.mark.parametrize('name, force', [
+    ('force_inner_position', 10.0), ('force_inner_velocity', 10.0),
+    ('parallel_force_position', 10.0), ('hybrid_force_motion', 10.0),
+    # springs in series, K_P (x_d - x_r) K / (K_P + K) along n: 400 * 0.05 * 2000 / 2400
+    ('impedance', 50.0 / 3), ('admittance', 50.0 / 3),
+    ('compliance', 1000 * 0.05 * 2000 / 3000)])
+def test_panda_interaction_laws_against_a_wall(panda, defaults, simulate, name, force):
+    """The force and interaction laws on the redundant Panda (J#, posture): a wall
+    5 cm in front of the end-effector (normal -x, 2000 N/m), x_desired 10 cm in:
+    the textbook's force at rest, x_d held in the wall's plane, no joint stop.
+    (A step of x_desired saturates the Panda's 12 N m wrists with admittance's
+    stiff inner loop; every law gets a 1 s quintic, as trajectory_duration gives.)"""
+    x0 = panda.ee_position(READY)
+    x_d = x0 + [0.1, 0.05, -0.05]
+    wall = Wall((float(x0[0]) + 0.05, 0.0, 0.0), (-1.0, 0.0, 0.0), 2000.0, 20.0)
+    given = {'f_desired': [-10.0, 0.0, 0.0]} if 'f_desired' in LAWS[name].parameters else {}
+    law = law_on(panda, name, defaults, x_desired=x_d, q_rest=READY, **given)
+    law.set_reference(point_to_point(x0, x_d, 0.0, 1.0))
+    run = simulate(law, 4.0, wall=wall, q0=READY, plant_robot=panda)
+    np.testing.assert_allclose(run.force[-1], [-force, 0.0, 0.0], atol=0.02)
+    np.testing.assert_allclose(panda.ee_position(run.q[-1])[1:], x_d[1:], atol=1e-3)
+    assert margin(panda, run.q) > 0.05
 
 
 def test_orientation_error_is_eq_3_91_and_takes_the_short_way():
@@ -258,3 +284,17 @@ def test_adaptive_declares_what_it_needs(tmp_path, robot, panda):
     (tmp_path / 'motors.yaml').write_text(yaml.safe_dump(doc))
     why = LAWS['adaptive'].unsupported(load_robot(tmp_path / 'motors.yaml'))
     assert why is not None and 'regressor' in why and 'motor' in why
+
+
+def test_adaptive_runs_on_the_panda_with_one_gain_for_every_joint(panda, defaults, simulate):
+    """Slotine-Li on 7 joints (the regressor of any chain), lambda as one value
+    for every joint; the error goes to zero with the exact model. (kd per joint:
+    the wrist's inertia, 0.005 kg m^2 for joint 7, takes K_D <~ 5 at 1 kHz.)"""
+    law = LAWS['adaptive'](panda, kd=[20.0, 20.0, 20.0, 20.0, 2.0, 2.0, 1.0],
+                           adaptation_gain=defaults('adaptive')['adaptation_gain'],
+                           q_desired=READY + 0.1, **{'lambda': [5.0]})
+    np.testing.assert_array_equal(law.lam, np.full(7, 5.0))
+    run = simulate(law, 4.0, q0=READY, plant_robot=panda)
+    assert np.abs(run.error[-1]).max() < 1e-3
+    with pytest.raises(ParameterValueError, match='kd must have 7 values, got 2'):
+        LAWS['adaptive'](panda, kd=[1.0, 2.0], adaptation_gain=[0.0] * 10, **{'lambda': [5.0]})
