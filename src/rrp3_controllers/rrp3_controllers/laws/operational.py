@@ -23,7 +23,9 @@ class _TaskGainsLaw(TaskSpaceLaw):
     """A task-space law with per-axis gains kp, kd, an x_desired set-point and an
     optional orientation task (orientation_desired: 9 numbers row-major, a
     rotation matrix, or empty for a position task; gains orientation_kp,
-    orientation_kd per base-frame axis of the rotation, 3 values or one)."""
+    orientation_kd per base-frame axis of the rotation, 3 values or one).
+    R_d is a set-point: trajectory_duration and /controller/position_reference
+    move the position only."""
 
     parameters = ('kp', 'kd', 'x_desired', 'orientation_desired', 'orientation_kp',
                   'orientation_kd') + TaskSpaceLaw.task_parameters
