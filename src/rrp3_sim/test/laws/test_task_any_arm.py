@@ -154,6 +154,20 @@ def test_panda_interaction_laws_against_a_wall(panda, defaults, simulate, name, 
     assert margin(panda, run.q) > 0.05
 
 
+def test_panda_unreachable_target_is_warned_and_pd_gravity_settles(panda, defaults, simulate):
+    """A target 1.2 m out (the Panda reaches ~0.85 m): the warning names the
+    numeric IK's reason; PD + gravity comes to rest with a steady error."""
+    x_d = [1.2, 0.0, 0.4]
+    law = law_on(panda, 'operational_pd_gravity', defaults, x_desired=x_d, q_rest=READY)
+    warning = law.check_target(x_d)
+    assert warning is not None and 'outside the workspace' in warning and 'unreachable' in warning
+    run = simulate(law, 4.0, q0=READY, plant_robot=panda)
+    late = run.after(3.0)
+    err = np.linalg.norm(late.error, axis=1)
+    assert err.min() > 0.1 and err.max() - err.min() < 1e-4
+    assert np.all(np.isfinite(run.effort))
+
+
 def test_orientation_error_is_eq_3_91_and_takes_the_short_way():
     rng = np.random.default_rng(3)
     for _ in range(20):
