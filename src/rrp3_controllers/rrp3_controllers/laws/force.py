@@ -37,7 +37,9 @@ import numpy as np
 from rrp3_ros import validation as v
 from ..trajectory import components
 from .base import LawOutput, Measurement, floats
-from .task import TaskSpaceLaw, inner_motion_loop, mat_vec  # noqa: F401 (inner_motion_loop: re-exported)
+# inner_motion_loop lives in task.py (the square case of TaskSpaceLaw._inner_motion);
+# imported here for the code that took it from force.py.
+from .task import TaskSpaceLaw, inner_motion_loop, mat_vec  # noqa: F401
 
 #: Anti-windup: each axis of the integral term K_I int (f_d - f_e) dt, a
 #: displacement of x_F, is clamped to +- this [m] (the prismatic stroke is 0.3 m).
