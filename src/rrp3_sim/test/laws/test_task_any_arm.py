@@ -261,6 +261,27 @@ def test_planar_arm_with_task_axes_xz(planar, defaults, simulate, name):
     assert margin(planar, run.q) > 0.05
 
 
+@pytest.mark.parametrize('name, force', [
+    ('force_inner_position', 10.0), ('force_inner_velocity', 10.0),
+    ('parallel_force_position', 10.0), ('hybrid_force_motion', 10.0),
+    ('impedance', 50.0 / 3), ('admittance', 50.0 / 3), ('compliance', 100.0 / 3)])
+def test_planar_arm_interaction_laws_on_a_floor(planar, defaults, simulate, name, force):
+    """task_axes xz in contact: a floor 5 cm below the end-effector (normal +z,
+    2000 N/m), x_desired 10 cm down and 5 cm along x: the textbook's force
+    (PI force laws: f_desired; springs in series otherwise), x_d's x held."""
+    q0 = np.array([0.3, 0.8])
+    x0 = planar.ee_position(q0)
+    x_d = x0 + [0.05, 0.0, -0.1]
+    floor = Wall((0.0, 0.0, float(x0[2]) - 0.05), (0.0, 0.0, 1.0), 2000.0, 20.0)
+    given = {'f_desired': [0.0, 0.0, 10.0]} if 'f_desired' in LAWS[name].parameters else {}
+    law = law_on(planar, name, defaults, x_desired=x_d, task_axes='xz', **given)
+    law.set_reference(point_to_point(x0, x_d, 0.0, 1.0))
+    run = simulate(law, 4.0, wall=floor, q0=q0, plant_robot=planar)
+    np.testing.assert_allclose(run.force[-1], [0.0, 0.0, force], atol=0.02)
+    assert abs(planar.ee_position(run.q[-1])[0] - x_d[0]) < 1e-3
+    assert run.error.shape[1] == 2
+
+
 def test_refusals_name_the_reason(planar, panda, defaults):
     op = 'operational_pd_gravity'
     with pytest.raises(ParameterValueError, match=(
