@@ -18,7 +18,8 @@ from rrp3_description import load_robot
 from rrp3_controllers.laws import LAWS, TASK, Measurement
 from rrp3_controllers.trajectory import point_to_point
 from rrp3_controllers.laws.task import (damped_pinv, damping, dynamically_consistent_inverse,
-                                        orientation_error, quaternion, rotation_vector)
+                                        orientation_error, quaternion, robust_solve,
+                                        rotation_vector)
 from rrp3_ros.validation import ParameterValueError
 from rrp3_sim.wall import Wall
 
@@ -97,6 +98,11 @@ def test_the_damping_is_the_report_s_on_the_square_arm(robot):
         assert damping(J) == pytest.approx(expected, abs=1e-15)
     J = robot.jacobian(np.array([0.0, -0.29, math.pi / 2]))[:3]       # the fold of link 3
     assert damping(J) > 0.0
+    rng = np.random.default_rng(5)               # the general inverse is the report's
+    for q in [[0.0, -0.29, math.pi / 2], [0.0, -0.29, math.pi / 2 - 0.2],
+              *rng.uniform(robot.lower, robot.upper, (20, 3))]:
+        J, v = robot.jacobian(np.array(q))[:3], rng.normal(size=3)
+        np.testing.assert_allclose(damped_pinv(J) @ v, robust_solve(J, v), rtol=1e-9, atol=1e-12)
     assert np.all(np.isfinite(damped_pinv(J))) and np.abs(damped_pinv(J)).max() < 1e3
 
 
