@@ -9,7 +9,7 @@ used, and that block is the geometric J_P. Forces are 3-vectors (N, base frame).
 That square case (n = 3 joints, task_axes xyz, no orientation) runs on Python
 floats, unrolled (solve_components, mat_vec, ...): the report's numbers.
 
-Any other arm (numpy; TaskSpaceLaw._general):
+Any other arm (numpy; TaskSpaceLaw._general_pd and _general_solve):
 
 * ``task_axes`` (distinct letters of "xyz", default "xyz") picks the k
   regulated position components, always in x, y, z order ("zx" = "xz"):
@@ -25,7 +25,8 @@ Any other arm (numpy; TaskSpaceLaw._general):
 * Damped least squares (Siciliano sec. 3.7.3, Nakamura-Hanafusa variable
   damping): w = sqrt(det(J J^T)) (= |det J| when square, the report's w),
   lambda^2 = LAMBDA_MAX^2 (1 - w / W_DLS)^2 when w < W_DLS, else 0;
-  J^+ = J^T (J J^T + lambda^2 I)^-1.
+  J^+ = J^T (J J^T + lambda^2 I)^-1. (For a 6-D task J J^T mixes rows in m
+  and in rad: W_DLS is then a threshold on that mixed w.)
 * Redundancy (n > k), the null-space posture term toward ``q_rest`` (empty =
   Robot.home) with per-joint gains K_Pn = ``posture_kp``, K_Dn = ``posture_kd``
   (n values or one):
