@@ -16,7 +16,7 @@ import numpy as np
 
 from . import kinematics as kin
 from .batch import split
-from .ckernels import specialised
+from .ckernels import array_kernel, specialised
 from .errors import RobotDescriptionError
 from .ik import NumericIK, PositionIK
 from .kernels import KERNELS, reference
@@ -73,6 +73,26 @@ class _OneState(dict):
 
     def __missing__(self, key: str | tuple[str, int]) -> Callable[..., tuple]:
         fn = self[key] = self._robot.kernel(*key) if isinstance(key, tuple) else self._robot.kernel(key)
+        return fn
+
+
+def _no_array_path(*groups: Any) -> None:
+    """A robot without a compiled array entry point: the caller takes its general path."""
+    return None
+
+
+class _Arrays(dict):
+    """Kernel name (or (name, wrench size)) -> the robot's array entry point
+    (:func:`.ckernels.array_kernel`: (n,) float64 arrays in, the result array
+    out, None for any other argument), or :func:`_no_array_path`; found on first use."""
+
+    def __init__(self, robot: "Robot") -> None:
+        super().__init__()
+        self._robot = robot
+
+    def __missing__(self, key: str | tuple[str, int]) -> Callable[..., Any]:
+        name, wrench = key if isinstance(key, tuple) else (key, None)
+        fn = self[key] = self._robot._array_kernel(name, wrench)
         return fn
 
 
@@ -138,6 +158,7 @@ class Robot:
         self.build_kernels = bool(build_kernels)
         self._fns: dict[tuple, Callable[..., tuple]] = {}
         self._one = _OneState(self)
+        self._arrays = _Arrays(self)
         self._state = (self.n,)
 
     def with_friction(self, viscous: Any = None, coulomb: Any = None) -> "Robot":
@@ -176,18 +197,22 @@ class Robot:
     def __getstate__(self) -> dict:
         """Pickled without the compiled kernels (they are generated again on first use)."""
         state = dict(self.__dict__)
-        del state["_fns"], state["_one"]
+        del state["_fns"], state["_one"], state["_arrays"]
         return state
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._fns = {}
         self._one = _OneState(self)
+        self._arrays = _Arrays(self)
 
     # ------------------------------------------------------------- evaluation
-    # Every quantity has a per-call fast path for one state given as n numbers
-    # (np.asarray, a shape test, tolist, the one-state kernel, np.array) and
-    # a general path (_run) for arrays of states and the external wrench.
+    # Every quantity has three paths. One state as (n,) float64 arrays: the
+    # compiled kernel's array entry point (self._arrays: the C body reads the
+    # arrays and writes a new result array; it returns None for anything else).
+    # One state as n numbers of any other form: np.asarray, a shape test,
+    # tolist, the one-state kernel (self._one), np.array. Arrays of states and
+    # the general cases: _run. All three give the same floats.
     def kernel(self, name: str, wrench: int | None = None, vector: bool = False) -> Callable[..., tuple]:
         """The compiled kernel ``name`` of :data:`.kernels.KERNELS` this robot runs:
         ``fn(q, ...)`` on lists of components (a wrench list f of 3 or 6 last,
@@ -201,6 +226,14 @@ class Robot:
                 fn = reference(self.model, name, wrench, vector)
             self._fns[key] = fn
         return fn
+
+    def _array_kernel(self, name: str, wrench: int | None = None) -> Callable[..., Any]:
+        """The array entry point of kernel ``name`` (see :class:`_Arrays`)."""
+        if self.specialise:
+            fn = array_kernel(self.model, name, wrench, self.build_kernels)
+            if fn is not None:
+                return fn
+        return _no_array_path
 
     def _run(self, name: str, batch: int | None, groups: list, f_ext: Any = None) -> np.ndarray:
         """Evaluate kernel ``name`` on split arguments (components, see :func:`.batch.split`); shaped result."""
@@ -250,6 +283,9 @@ class Robot:
     # ---------------------------------------------------------------- kinematics
     def fk(self, q: Any) -> np.ndarray:
         """4x4 pose base_link -> end-effector (report eq. 3); vectorised."""
+        r = self._arrays["fk"](q)
+        if r is not None:
+            return r
         a = _asarray(q, dtype=float)
         if a.shape == self._state:
             return _array(self._one["fk"](a.tolist())).reshape(4, 4)
@@ -261,6 +297,9 @@ class Robot:
 
     def ee_position(self, q: Any) -> np.ndarray:
         """End-effector position (m, base_link); vectorised."""
+        r = self._arrays["ee_position"](q)
+        if r is not None:
+            return r
         a = _asarray(q, dtype=float)
         if a.shape == self._state:
             return _array(self._one["ee_position"](a.tolist()))
@@ -287,6 +326,9 @@ class Robot:
     def jacobian(self, q: Any) -> np.ndarray:
         """6 x n geometric Jacobian [linear; angular], base frame, end-effector
         point (Siciliano eq. 3.30); vectorised."""
+        r = self._arrays["jacobian"](q)
+        if r is not None:
+            return r
         a = _asarray(q, dtype=float)
         if a.shape == self._state:
             return _array(self._one["jacobian"](a.tolist())).reshape(6, self.n)
@@ -298,6 +340,9 @@ class Robot:
 
     def jacobian_dot(self, q: Any, qd: Any) -> np.ndarray:
         """d/dt of the geometric Jacobian along qd (6 x n, analytic); vectorised."""
+        r = self._arrays["jacobian_dot"](q, qd)
+        if r is not None:
+            return r
         a, b = _asarray(q, dtype=float), _asarray(qd, dtype=float)
         if a.shape == b.shape == self._state:
             return _array(self._one["jacobian_dot"](a.tolist(), b.tolist())).reshape(6, self.n)
@@ -317,6 +362,9 @@ class Robot:
     def mass_matrix(self, q: Any) -> np.ndarray:
         """B(q), n x n, symmetric positive definite (Siciliano eq. 7.32, with rotors; computed column by
         column as NE forces for unit accelerations); vectorised."""
+        r = self._arrays["mass_matrix"](q)
+        if r is not None:
+            return r
         a = _asarray(q, dtype=float)
         if a.shape == self._state:
             return _array(self._one["mass_matrix"](a.tolist())).reshape(self.n, self.n)
@@ -328,6 +376,9 @@ class Robot:
 
     def coriolis_matrix(self, q: Any, qd: Any) -> np.ndarray:
         """C(q, qd) from the Christoffel symbols (eq. 7.45): Bdot - 2C is skew; vectorised."""
+        r = self._arrays["coriolis_matrix"](q, qd)
+        if r is not None:
+            return r
         a, b = _asarray(q, dtype=float), _asarray(qd, dtype=float)
         if a.shape == b.shape == self._state:
             return _array(self._one["coriolis_matrix"](a.tolist(), b.tolist())).reshape(self.n, self.n)
@@ -336,6 +387,9 @@ class Robot:
 
     def gravity(self, q: Any) -> np.ndarray:
         """g(q) = -sum m g0^T J_P (eq. 7.39), N m / N; vectorised."""
+        r = self._arrays["gravity"](q)
+        if r is not None:
+            return r
         a = _asarray(q, dtype=float)
         if a.shape == self._state:
             return _array(self._one["gravity"](a.tolist()))
@@ -385,6 +439,15 @@ class Robot:
           * "lagrange_derivatives": B qdd + Bdot qd - 1/2 (d(qd^T B qd)/dq)^T + g
             (report eqs. 23-26), Bdot = sum_k dB/dq_k qd_k.
         """
+        if method in _METHODS:
+            if f_ext is None:
+                r = self._arrays[method](q, qd, qdd)
+            elif isinstance(f_ext, np.ndarray) and f_ext.shape in _WRENCH_SHAPES:
+                r = self._arrays[method, f_ext.shape[0]](q, qd, qdd, f_ext)
+            else:
+                r = None
+            if r is not None:
+                return r
         a, b, c = _asarray(q, dtype=float), _asarray(qd, dtype=float), _asarray(qdd, dtype=float)
         if a.shape == b.shape == c.shape == self._state and method in _METHODS:
             if f_ext is None:
@@ -405,6 +468,14 @@ class Robot:
         with qdd = 0 and B comes from NE passes with unit accelerations; the
         system is solved by L D L^T, B is never inverted.
         """
+        if f_ext is None:
+            r = self._arrays["forward_dynamics"](q, qd, tau)
+        elif isinstance(f_ext, np.ndarray) and f_ext.shape in _WRENCH_SHAPES:
+            r = self._arrays["forward_dynamics", f_ext.shape[0]](q, qd, tau, f_ext)
+        else:
+            r = None
+        if r is not None:
+            return r
         a, b, c = _asarray(q, dtype=float), _asarray(qd, dtype=float), _asarray(tau, dtype=float)
         if a.shape == b.shape == c.shape == self._state:
             if f_ext is None:

@@ -407,7 +407,7 @@ class _Emitter:
             if n.index in messages:
                 if self.c:
                     self.statement(f"if ({name} <= 0.0) {{ PyErr_SetString(PyExc_ValueError, "
-                                   f"{_c_string(messages[n.index])}); return NULL; }}", {name})
+                                   f"{_c_string(messages[n.index])}); return -1; }}", {name})
                 else:
                     self.statement(f"if {name} <= 0.0: raise ValueError({messages[n.index]!r})",
                                    {name})
@@ -417,8 +417,9 @@ class _Emitter:
             outs.append(text)
             refs |= r
         if self.c:
-            self.statement(f"const double out[{len(outs)}] = {{" + ", ".join(outs) + "};", refs)
-            self.statement(f"return rrp3_tuple_of(out, {len(outs)});", set())
+            for k, text in enumerate(outs):
+                self.statement(f"out[{k}] = {text};", refs)
+            self.statement("return 0;", set())
         else:
             self.statement("return (" + ", ".join(outs) + ("," if len(outs) == 1 else "") + ")",
                            refs)
@@ -456,24 +457,37 @@ def _c_string(text: str) -> str:
     return json.dumps(text)
 
 
-def emit_c(t: Traced) -> str:
-    """C source of the one-state kernel t: a METH_FASTCALL function ``k_<name>``.
+def emit_c(t: Traced, shape: Sequence[int] | None = None) -> str:
+    """C source of the one-state kernel t: its body ``c_<name>`` and two METH_FASTCALL
+    functions, ``k_<name>`` (sequences in, a tuple of the components out) and
+    ``a_<name>`` (float64 arrays in, an array of ``shape`` out, default the flat
+    components; None for any other argument, so that the caller takes its general path).
 
-    The same expressions, in the same order, with the same literals as
-    :func:`emit`'s Python; it needs the runtime header ``csrc/rrp3_kernels.h``
-    (rrp3_read_group, rrp3_tuple_of, sign, relu)."""
-    n_args = len(t.groups)
-    head = [f"static PyObject *k_{t.name}(PyObject *self, PyObject *const *args, Py_ssize_t nargs)",
-            "{",
-            f"    if (nargs != {n_args}) {{ PyErr_SetString(PyExc_TypeError, "
-            f"{_c_string(f'{t.name}() takes {n_args} arguments')}); return NULL; }}"]
+    The body has the same expressions, in the same order, with the same literals as
+    :func:`emit`'s Python; it needs the runtime header ``csrc/rrp3_arrays.h``
+    (the descriptor rrp3_kernel, rrp3_call_tuple, rrp3_call_array, sign, relu)."""
+    name = t.name
+    sizes = [len(syms) for _, syms in t.groups]
+    shape = [len(t.outputs)] if shape is None else list(shape)
+    if math.prod(shape) != len(t.outputs):
+        raise ValueError(f"{name}: shape {shape} does not hold its {len(t.outputs)} outputs")
+    head = [f"static int c_{name}(const double *const *in, double *out)", "{"]
     for k, (g, syms) in enumerate(t.groups):
-        head.append(f"    double {g}[{len(syms)}];")
-        head.append(f"    if (rrp3_read_group(args[{k}], {g}, {len(syms)}, {_c_string(g)}) < 0) return NULL;")
+        head.append(f"    const double *{g} = in[{k}];")
         for i, sym in enumerate(syms):
             head.append(f"    const double {sym.args[0]} = {g}[{i}];")
     body = _Emitter(t, False, c=True).run()
-    return "\n".join(head + ["    " + line for line in body] + ["}"]) + "\n"
+    dims = ", ".join(str(d) for d in shape) if shape else "0"
+    tail = [f"static const Py_ssize_t g_{name}[] = {{{', '.join(map(str, sizes))}}};",
+            f"static const char *const n_{name}[] = {{{', '.join(_c_string(g) for g, _ in t.groups)}}};",
+            f"static const Py_ssize_t s_{name}[] = {{{dims}}};",
+            f"static const rrp3_kernel d_{name} = {{{_c_string(name)}, {len(sizes)}, g_{name}, n_{name}, "
+            f"{len(t.outputs)}, {len(shape)}, s_{name}, c_{name}}};",
+            f"static PyObject *k_{name}(PyObject *self, PyObject *const *args, Py_ssize_t nargs)",
+            f"{{ (void)self; return rrp3_call_tuple(&d_{name}, args, nargs); }}",
+            f"static PyObject *a_{name}(PyObject *self, PyObject *const *args, Py_ssize_t nargs)",
+            f"{{ (void)self; return rrp3_call_array(&d_{name}, args, nargs); }}"]
+    return "\n".join(head + ["    " + line for line in body] + ["}"] + tail) + "\n"
 
 
 #: The tape's operations (the enum of rrp3_tape in csrc/rrp3_kernels.c).

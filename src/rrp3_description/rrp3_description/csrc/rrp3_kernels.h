@@ -63,6 +63,55 @@ static inline PyObject *rrp3_tuple_of(const double *v, Py_ssize_t n)
     return t;
 }
 
+/* A generated kernel (ckernels.c_module_source; tracer.emit_c): its name, its
+ * input groups (count, sizes, names), its outputs (count; the array's ndim and
+ * shape) and its body, which reads the groups in[0..] and writes the outputs
+ * to out, returning 0, or -1 with a ValueError set (a guard: a non-positive
+ * pivot). */
+typedef struct {
+    const char *name;
+    int n_groups;
+    const Py_ssize_t *sizes;
+    const char *const *group_names;
+    Py_ssize_t n_out;
+    int ndim;
+    const Py_ssize_t *shape;
+    int (*body)(const double *const *in, double *out);
+} rrp3_kernel;
+
+/* At most this many input groups per kernel (q, qd, tau, h, wall, f: 6). */
+#define RRP3_MAX_GROUPS 8
+/* Inputs and outputs up to this many doubles live on the stack. */
+#define RRP3_STACK 1024
+
+/* k_<name>(*groups): each group a sequence of floats of its size; a tuple of
+ * the outputs. The kernels' API on lists (Robot.kernel). */
+static inline PyObject *rrp3_call_tuple(const rrp3_kernel *k, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != k->n_groups) {
+        PyErr_Format(PyExc_TypeError, "%s() takes %d arguments", k->name, k->n_groups);
+        return NULL;
+    }
+    Py_ssize_t n_in = 0;
+    for (int g = 0; g < k->n_groups; g++) n_in += k->sizes[g];
+    double local[RRP3_STACK];
+    double *buf = n_in + k->n_out <= RRP3_STACK ? local
+                  : PyMem_Malloc(sizeof(double) * (size_t)(n_in + k->n_out));
+    if (buf == NULL) return PyErr_NoMemory();
+    const double *in[RRP3_MAX_GROUPS];
+    PyObject *result = NULL;
+    Py_ssize_t at = 0;
+    for (int g = 0; g < k->n_groups; g++) {
+        if (rrp3_read_group(args[g], buf + at, k->sizes[g], k->group_names[g]) < 0) goto done;
+        in[g] = buf + at;
+        at += k->sizes[g];
+    }
+    if (k->body(in, buf + n_in) == 0) result = rrp3_tuple_of(buf + n_in, k->n_out);
+done:
+    if (buf != local) PyMem_Free(buf);
+    return result;
+}
+
 /* tape(code, consts, messages, *groups): the interpreter of a traced kernel
  * of any model (ckernels.tape_kernel; the program is tracer.tape_program). A
  * METH_FASTCALL function. */
