@@ -1,6 +1,7 @@
 """ament_python package rrp3_description (colcon build, or pip install)."""
 import os
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from glob import glob
 
 from setuptools import Distribution, find_packages, setup
@@ -24,6 +25,26 @@ def _source_package():
     return rrp3_description, params, Model.from_params(params)
 
 
+def shipped_robots():
+    """(file, Model) of every shipped robot but the packaged one: config/*.yaml
+    besides robot.yaml, and urdf/*.urdf besides the generated rrp3.urdf (the
+    packaged robot again). Taken from the files present; loaded as published
+    (check_inertia=False: the classic Puma's tensors; loading them at run time
+    still checks them unless told not to)."""
+    pkg, _, _ = _source_package()
+    from rrp3_description.model import Model
+    from rrp3_description.params import load_params
+    from rrp3_description.urdf_loader import load_urdf_params
+    out = []
+    for path in sorted(glob(os.path.join(HERE, 'config', '*.yaml'))):
+        if os.path.basename(path) != 'robot.yaml':
+            out.append((path, Model.from_params(load_params(path, check_inertia=False))))
+    for path in sorted(glob(os.path.join(HERE, 'urdf', '*.urdf'))):
+        if os.path.basename(path) != 'rrp3.urdf':
+            out.append((path, Model.from_params(load_urdf_params(path, check_inertia=False))))
+    return out
+
+
 def generate_urdf():
     """urdf/rrp3.urdf from config/robot.yaml (generated at every build, never
     committed), before setup() lists the data files."""
@@ -38,18 +59,27 @@ def generate_urdf():
 
 
 class KernelsBuildExt(build_ext):
-    """Builds rrp3_description._ckernels, the packaged robot's C kernels:
-    generated from config/robot.yaml's traced model and compiled by
-    ckernels.compile_module, the function that builds any model's kernels
-    into the cache at run time. Nothing generated is committed: a changed
-    robot.yaml is simply built again."""
+    """Builds the shipped robots' C kernels: rrp3_description._ckernels, the
+    packaged robot's, generated from config/robot.yaml's traced model and
+    compiled by ckernels.compile_module, the function that builds any model's
+    kernels into the cache at run time; and, for every other shipped robot
+    (shipped_robots()), _shipped/_k_<key>, which the installed package finds by
+    the model's key (ckernels.build_shipped: a copy of the kernel cache's
+    module of that key, built there first if missing). Two at a time. Nothing
+    generated is committed: a changed robot file is simply built again."""
 
     def run(self):
         pkg, _, model = _source_package()
         ck = pkg.ckernels
         out = os.path.join(HERE if self.inplace else self.build_lib, PACKAGE)
-        self._outputs = [str(ck.compile_module(model, ck.SHIPPED, out, label='the packaged robot.yaml'))]
-        print(f'[rrp3_description] built the packaged robot\'s C kernels: {self._outputs[0]}')
+        shipped = os.path.join(out, ck.SHIPPED_DIR)
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            jobs = [pool.submit(ck.compile_module, model, ck.SHIPPED, out, label='the packaged robot.yaml')]
+            jobs += [pool.submit(ck.build_shipped, m, shipped, label=os.path.relpath(path, HERE))
+                     for path, m in shipped_robots()]
+            self._outputs = [str(j.result()) for j in jobs]
+        for path in self._outputs:
+            print(f'[rrp3_description] built shipped C kernels: {path}')
 
     def get_outputs(self):
         return list(getattr(self, '_outputs', []))

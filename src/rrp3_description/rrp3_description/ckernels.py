@@ -57,7 +57,7 @@ from .kernels import KERNELS, trace_kernel
 from .model import Model
 from .tracer import Traced, compile_kernel, emit, emit_c, tape_program
 
-__all__ = ["SHIPPED", "CACHE_ENV", "CFLAGS", "model_key", "c_module_source", "compile_module",
+__all__ = ["SHIPPED", "SHIPPED_DIR", "build_shipped", "CACHE_ENV", "CFLAGS", "model_key", "c_module_source", "compile_module",
            "cache_root", "compiled", "c_twin", "tape_kernel", "specialised", "array_kernel"]
 
 log = logging.getLogger(__name__)
@@ -67,6 +67,9 @@ RUNTIME_DIR = PACKAGE_DIR / "csrc"
 RUNTIME_SOURCES = ("rrp3_kernels.c",)
 #: The module name of the packaged robot's kernels (built by setup.py into the package).
 SHIPPED = "_ckernels"
+#: The package's directory of the other shipped robots' modules, ``_k_<key><EXT_SUFFIX>``
+#: (built by setup.py with :func:`build_shipped`).
+SHIPPED_DIR = "_shipped"
 #: The environment variable that overrides the cache directory.
 CACHE_ENV = "RRP3_KERNEL_CACHE"
 #: Our compiler flags, after the interpreter's own (sysconfig CFLAGS, CCSHARED):
@@ -214,8 +217,43 @@ def cache_root() -> Path:
     return Path(base) / "rrp3" / "kernels"
 
 
+def _module_file(key: str) -> str:
+    return f"_k_{key}{sysconfig.get_config_var('EXT_SUFFIX')}"
+
+
 def _cached_path(key: str) -> Path:
-    return cache_root() / key / f"_k_{key}{sysconfig.get_config_var('EXT_SUFFIX')}"
+    return cache_root() / key / _module_file(key)
+
+
+def _shipped_path(key: str) -> Path:
+    return PACKAGE_DIR / SHIPPED_DIR / _module_file(key)
+
+
+def build_shipped(model: Model, out_dir: str | os.PathLike, label: str = "a model") -> Path:
+    """A shipped robot's module ``out_dir/_k_<key><EXT_SUFFIX>`` (setup.py, into the
+    package's :data:`SHIPPED_DIR`), so that the installed package finds it by the
+    model's key with no compiler and no cache: a copy of the cached module of that
+    key when there is one, else built into the cache first (:func:`compiled`'s
+    build: a reinstall with the same model and generator compiles nothing), or,
+    if the cache cannot be written, compiled straight into ``out_dir``."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    key = model_key(model)
+    target = out_dir / _module_file(key)
+    cached = _cached_path(key)
+    if not cached.exists():
+        try:
+            cache_root().mkdir(parents=True, exist_ok=True)
+            writable = os.access(cache_root(), os.W_OK)
+        except OSError:
+            writable = False
+        if not writable:
+            return compile_module(model, f"_k_{key}", out_dir, label=label)
+        cached = _build_into_cache(model, key)
+    tmp = out_dir / f".{target.name}.tmp"
+    shutil.copyfile(cached, tmp)
+    os.replace(tmp, target)
+    return target
 
 
 def _build_into_cache(model: Model, key: str) -> Path:
@@ -267,7 +305,9 @@ def compiled(model: Model, build: bool = True) -> ModuleType | None:
     if shipped is not None and getattr(shipped, "KEY", None) == key:
         _modules[key] = shipped
         return shipped
-    path = _cached_path(key)
+    path = _shipped_path(key)
+    if not path.exists():
+        path = _cached_path(key)
     if not path.exists():
         if not build:
             return None
