@@ -1,7 +1,13 @@
 #!/usr/bin/env python3
 """Model library speed: rrp3_description vs Pinocchio vs roboticstoolbox-python.
 
-    .venv/bin/python bench/bench_model.py [--quick] [--no-profile]
+    .venv/bin/python bench/bench_model.py [--quick] [--no-profile] [--per-call]
+
+0. the public API's per-call inverse and forward dynamics against Pinocchio's
+   Python pin.rnea / pin.aba, timed interleaved in this one process, for each
+   arm of ARMS (the report's 3-joint arm; the 7-joint Panda), Pinocchio's model
+   built by its own URDF parser from the same file; the ratios
+   (``--per-call``: only this, no roboticstoolbox needed);
 
 1. builds the peers from the project's data (the generated URDF; robot.params)
    and checks that they reproduce our numbers at random states;
@@ -30,6 +36,73 @@ from _common import (Pin, RtbDH, RtbURDF, Verdicts, banner, count_ops, fmt,  # n
 
 REL_TOL = 1e-9
 N_VEC = 100_000
+#: The arms of the interleaved per-call table: (label, robot file for load_robot;
+#: None = the packaged robot, whose URDF is the generated urdf/rrp3.urdf).
+ARMS = [('report arm (3 joints)', None),
+        ('Panda (7 joints)', 'package://rrp3_description/urdf/panda.urdf')]
+
+
+def _urdf_file(path) -> Path:
+    """The URDF file Pinocchio parses for an arm of ARMS."""
+    from rrp3_description.paths import resolve_robot_path
+    from rrp3_description.resources import share_file
+    if path is None:
+        return share_file('rrp3_description', 'urdf', 'rrp3.urdf')
+    return Path(resolve_robot_path(path))
+
+
+def interleaved(ours, theirs, rounds: int, min_time: float) -> tuple[float, float, float]:
+    """(ours s/call, theirs s/call, median of the per-round ratios ours/theirs):
+    each round times ours then theirs with the same number of calls, so that a
+    change of the machine's load hits both alike."""
+    t_o, t_t = timeit.Timer(ours), timeit.Timer(theirs)
+    number = 1
+    while t_o.timeit(number) + t_t.timeit(number) < min_time:
+        number *= 2
+    a, b = [], []
+    for _ in range(rounds):
+        a.append(t_o.timeit(number) / number)
+        b.append(t_t.timeit(number) / number)
+    return statistics.median(a), statistics.median(b), statistics.median(x / y for x, y in zip(a, b))
+
+
+def per_call_vs_pinocchio(quick: bool) -> dict:
+    """Section 0: robot.inverse_dynamics / forward_dynamics vs pin.rnea / pin.aba,
+    one state as numpy (n,) arrays, interleaved; {(arm, 'id'|'fd'): ratio}."""
+    import pinocchio as pin
+    from rrp3_description import load_robot
+    rounds, min_time = (7, 0.02) if quick else (21, 0.05)
+    rows, out = [], {}
+    for label, path in ARMS:
+        robot = load_robot(path)
+        urdf = _urdf_file(path)
+        model = pin.buildModelFromUrdf(str(urdf))
+        model.gravity.linear = np.asarray(robot.params.gravity, dtype=float)
+        data = model.createData()
+        assert model.nq == robot.n and model.nv == robot.n, (model.nq, robot.n)
+        Q, QD, A = random_states(robot, 200, seed=13)
+        d_id = max(np.abs(robot.inverse_dynamics(q, qd, a) - pin.rnea(model, data, q, qd, a)).max()
+                   for q, qd, a in zip(Q, QD, A))
+        d_fd = max(np.abs(robot.forward_dynamics(q, qd, a) - pin.aba(model, data, q, qd, a)).max()
+                   for q, qd, a in zip(Q, QD, A))
+        q, qd, a = Q[0], QD[0], A[0]
+        robot.inverse_dynamics(q, qd, a), robot.forward_dynamics(q, qd, a)      # built, loaded
+        rnea, aba = pin.rnea, pin.aba
+        for what, ours, theirs, diff, peer in (
+                ('inverse dynamics', lambda: robot.inverse_dynamics(q, qd, a),
+                 lambda: rnea(model, data, q, qd, a), d_id, 'pin.rnea'),
+                ('forward dynamics', lambda: robot.forward_dynamics(q, qd, a),
+                 lambda: aba(model, data, q, qd, a), d_fd, 'pin.aba')):
+            t_o, t_t, r = interleaved(ours, theirs, rounds, min_time)
+            out[(label, what)] = r
+            rows.append([label, what, fmt(t_o * 1e6), peer, fmt(t_t * 1e6), f'{r:.2f}', f'{diff:.1e}'])
+        print(f'{label}: {robot!r}; pinocchio: pin.buildModelFromUrdf({urdf.name}), gravity from robot.params')
+    print()
+    table(['arm', 'call', 'ours us', 'peer', 'peer us', 'ours/peer', 'max |diff| (200 states)'], rows,
+          title='Per-call public API vs Pinocchio from Python, interleaved in one process (one state, '
+                f'numpy (n,) arrays; medians of {rounds} alternating rounds; ratio = median of the '
+                'per-round ratios, <= 1: ours is not slower)')
+    return out
 
 
 def rel_err(ours: np.ndarray, theirs: np.ndarray) -> tuple[float, float]:
@@ -293,9 +366,20 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--quick', action='store_true', help='fewer repeats and states (a smoke run)')
     ap.add_argument('--no-profile', action='store_true', help='skip the miss analysis')
+    ap.add_argument('--per-call', action='store_true',
+                    help='only section 0: per-call ID/FD vs pin.rnea/aba, interleaved, 3 and 7 joints')
     args = ap.parse_args()
     t_start = time.perf_counter()
     banner('bench_model: rrp3_description vs Pinocchio vs roboticstoolbox-python')
+    pc = per_call_vs_pinocchio(args.quick)
+    v0 = Verdicts()
+    for (label, what), r in pc.items():
+        v0.check(f'{label}: per-call {what} vs Pinocchio (ours/pin, interleaved)', r, 1.0, 'x',
+                 higher_is_better=False)
+    v0.print('targets (per call vs Pinocchio, interleaved)')
+    if args.per_call:
+        print(f'bench_model wall time: {time.perf_counter() - t_start:.1f} s')
+        return 0
     from rrp3_description import load_robot
     robot = load_robot()
     print(f'robot: {robot!r}')
