@@ -136,3 +136,21 @@ def test_a_per_run_copy_is_not_compiled(robot, cache):
     heavy = robot.with_payload(0.6543)
     heavy.kernel("rk4_step")
     assert not cache.exists()
+
+
+def test_without_a_compiler_the_public_api_runs_on_the_tape_with_the_same_floats(arm_yaml, cache, rng,
+                                                                                  caplog, monkeypatch):
+    """No compiled module for the model: no array entry point either, and the public
+    one-state calls take the general path (the tape), equal to the generated Python."""
+    from rrp3_description.ckernels import array_kernel
+    monkeypatch.setenv("CC", "/bin/false")
+    robot = load_robot(arm_yaml(1.2468))
+    with caplog.at_level(logging.WARNING, logger="rrp3_description.ckernels"):
+        assert array_kernel(robot.model, "newton_euler") is None
+        for _ in range(10):
+            q, qd, x = rng.uniform(robot.lower, robot.upper), rng.normal(size=3), rng.normal(size=3)
+            args = [q.tolist(), qd.tolist(), x.tolist()]
+            for name, call in (("newton_euler", robot.inverse_dynamics), ("forward_dynamics", robot.forward_dynamics)):
+                py = compile_kernel(trace_kernel(robot.model, name))
+                assert call(q, qd, x).tolist() == list(py(*args)), name
+    assert len([r for r in caplog.records if r.name == "rrp3_description.ckernels"]) == 1
