@@ -280,12 +280,18 @@ def rk4_step_wall(m: Model, be: Backend, q: Comps, qd: Comps, tau: Comps, h: Com
 class Kernel:
     """A kernel body, its input groups (n components each), whether it takes
     a wrench group f, the shape of its output for n joints, and groups of a
-    fixed size after the others (``extra``: (name, size) pairs)."""
+    fixed size after the others (``extra``: (name, size) pairs).
+
+    ``cold``: not called per control or simulation step (cross-checks,
+    analysis): its C is compiled without optimisation (:data:`.ckernels.COLD_CFLAGS`;
+    the same floats, slower), which for a 7-joint arm saves most of the
+    module's compile time (these are its largest kernels)."""
     body: Callable[..., list]
     inputs: tuple[str, ...]
     shape: Callable[[int], tuple[int, ...]]
     wrench: bool = False
     extra: tuple[tuple[str, int], ...] = ()
+    cold: bool = False
 
 
 KERNELS: dict[str, Kernel] = {
@@ -296,15 +302,16 @@ KERNELS: dict[str, Kernel] = {
     "ee_velocity": Kernel(ee_velocity, ("q", "qd"), lambda n: (6,)),
     "task_kinematics": Kernel(task_kinematics, ("q", "qd"), lambda n: (3 * n + 6,)),
     "mass_matrix": Kernel(mass_matrix, ("q",), lambda n: (n, n)),
-    "mass_matrix_derivative": Kernel(mass_matrix_derivative, ("q",), lambda n: (n, n, n)),
-    "coriolis_matrix": Kernel(coriolis_matrix, ("q", "qd"), lambda n: (n, n)),
+    "mass_matrix_derivative": Kernel(mass_matrix_derivative, ("q",), lambda n: (n, n, n), cold=True),
+    "coriolis_matrix": Kernel(coriolis_matrix, ("q", "qd"), lambda n: (n, n), cold=True),
     "gravity": Kernel(gravity, ("q",), lambda n: (n,)),
     "kinetic_energy": Kernel(kinetic_energy, ("q", "qd"), lambda n: ()),
     "potential_energy": Kernel(potential_energy, ("q",), lambda n: ()),
     "total_energy": Kernel(total_energy, ("q", "qd"), lambda n: ()),
     "newton_euler": Kernel(id_newton_euler, ("q", "qd", "qdd"), lambda n: (n,), wrench=True),
-    "lagrange": Kernel(id_lagrange, ("q", "qd", "qdd"), lambda n: (n,), wrench=True),
-    "lagrange_derivatives": Kernel(id_lagrange_derivatives, ("q", "qd", "qdd"), lambda n: (n,), wrench=True),
+    "lagrange": Kernel(id_lagrange, ("q", "qd", "qdd"), lambda n: (n,), wrench=True, cold=True),
+    "lagrange_derivatives": Kernel(id_lagrange_derivatives, ("q", "qd", "qdd"), lambda n: (n,), wrench=True,
+                                   cold=True),
     "forward_dynamics": Kernel(forward_dynamics, ("q", "qd", "tau"), lambda n: (n,), wrench=True),
     "regressor": Kernel(regressor_components, ("q", "qd", "qdr", "qddr"), lambda n: (n, 10 * n)),
     "rk4_step": Kernel(rk4_step, ("q", "qd", "tau"), lambda n: (2 * n,), extra=(("h", 1),)),

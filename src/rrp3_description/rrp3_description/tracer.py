@@ -68,7 +68,8 @@ import numpy as np
 
 from .batch import Backend, _relu, _relu_vector, _sign
 
-__all__ = ["Sym", "Graph", "Traced", "trace", "emit", "emit_c", "compile_kernel", "tape_program",
+__all__ = ["Sym", "Graph", "Traced", "trace", "emit", "emit_c", "emit_c_body", "emit_c_entry",
+           "compile_kernel", "tape_program",
            "SCALAR_NAMESPACE", "VECTOR_NAMESPACE"]
 
 Value = Union["Sym", float]
@@ -458,14 +459,19 @@ def _c_string(text: str) -> str:
 
 
 def emit_c(t: Traced, shape: Sequence[int] | None = None) -> str:
-    """C source of the one-state kernel t: its body ``c_<name>`` and two METH_FASTCALL
-    functions, ``k_<name>`` (sequences in, a tuple of the components out) and
-    ``a_<name>`` (float64 arrays in, an array of ``shape`` out, default the flat
-    components; None for any other argument, so that the caller takes its general path).
+    """C source of the one-state kernel t: :func:`emit_c_body` and :func:`emit_c_entry`
+    in one translation unit."""
+    return emit_c_body(t, shape) + emit_c_entry(t)
+
+
+def emit_c_body(t: Traced, shape: Sequence[int] | None = None, shared: bool = False) -> str:
+    """C of kernel t's body ``c_<name>`` and its descriptor ``d_<name>`` (an
+    rrp3_kernel of ``csrc/rrp3_kernels.h``: the groups, the outputs' count and
+    ``shape``, default the flat components), static unless ``shared`` (then
+    hidden, for the entry points in another translation unit).
 
     The body has the same expressions, in the same order, with the same literals as
-    :func:`emit`'s Python; it needs the runtime header ``csrc/rrp3_arrays.h``
-    (the descriptor rrp3_kernel, rrp3_call_tuple, rrp3_call_array, sign, relu)."""
+    :func:`emit`'s Python."""
     name = t.name
     sizes = [len(syms) for _, syms in t.groups]
     shape = [len(t.outputs)] if shape is None else list(shape)
@@ -478,16 +484,29 @@ def emit_c(t: Traced, shape: Sequence[int] | None = None) -> str:
             head.append(f"    const double {sym.args[0]} = {g}[{i}];")
     body = _Emitter(t, False, c=True).run()
     dims = ", ".join(str(d) for d in shape) if shape else "0"
+    storage = "RRP3_HIDDEN" if shared else "static"
     tail = [f"static const Py_ssize_t g_{name}[] = {{{', '.join(map(str, sizes))}}};",
             f"static const char *const n_{name}[] = {{{', '.join(_c_string(g) for g, _ in t.groups)}}};",
             f"static const Py_ssize_t s_{name}[] = {{{dims}}};",
-            f"static const rrp3_kernel d_{name} = {{{_c_string(name)}, {len(sizes)}, g_{name}, n_{name}, "
-            f"{len(t.outputs)}, {len(shape)}, s_{name}, c_{name}}};",
-            f"static PyObject *k_{name}(PyObject *self, PyObject *const *args, Py_ssize_t nargs)",
-            f"{{ (void)self; return rrp3_call_tuple(&d_{name}, args, nargs); }}",
-            f"static PyObject *a_{name}(PyObject *self, PyObject *const *args, Py_ssize_t nargs)",
-            f"{{ (void)self; return rrp3_call_array(&d_{name}, args, nargs); }}"]
+            f"{storage} const rrp3_kernel d_{name} = {{{_c_string(name)}, {len(sizes)}, g_{name}, n_{name}, "
+            f"{len(t.outputs)}, {len(shape)}, s_{name}, c_{name}}};"]
     return "\n".join(head + ["    " + line for line in body] + ["}"] + tail) + "\n"
+
+
+def emit_c_entry(t: Traced, shared: bool = False) -> str:
+    """C of kernel t's two METH_FASTCALL entry points on its descriptor ``d_<name>``
+    (declared here if ``shared``: defined in another translation unit):
+    ``k_<name>`` (sequences in, a tuple of the components out) and ``a_<name>``
+    (float64 arrays in, an array of the kernel's shape out; None for any other
+    argument, so that the caller takes its general path). They need
+    ``csrc/rrp3_arrays.h`` (rrp3_call_tuple, rrp3_call_array)."""
+    name = t.name
+    lines = [f"extern RRP3_HIDDEN const rrp3_kernel d_{name};"] if shared else []
+    lines += [f"static PyObject *k_{name}(PyObject *self, PyObject *const *args, Py_ssize_t nargs)",
+              f"{{ (void)self; return rrp3_call_tuple(&d_{name}, args, nargs); }}",
+              f"static PyObject *a_{name}(PyObject *self, PyObject *const *args, Py_ssize_t nargs)",
+              f"{{ (void)self; return rrp3_call_array(&d_{name}, args, nargs); }}"]
+    return "\n".join(lines) + "\n"
 
 
 #: The tape's operations (the enum of rrp3_tape in csrc/rrp3_kernels.c).
