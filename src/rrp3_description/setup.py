@@ -32,16 +32,20 @@ def shipped_robots():
     (check_inertia=False: the classic Puma's tensors; loading them at run time
     still checks them unless told not to)."""
     pkg, _, _ = _source_package()
+    from rrp3_description.errors import RobotDescriptionError
     from rrp3_description.model import Model
     from rrp3_description.params import load_params
     from rrp3_description.urdf_loader import load_urdf_params
+    files = [(p, load_params) for p in sorted(glob(os.path.join(HERE, 'config', '*.yaml')))
+             if os.path.basename(p) != 'robot.yaml']
+    files += [(p, load_urdf_params) for p in sorted(glob(os.path.join(HERE, 'urdf', '*.urdf')))
+              if os.path.basename(p) != 'rrp3.urdf']
     out = []
-    for path in sorted(glob(os.path.join(HERE, 'config', '*.yaml'))):
-        if os.path.basename(path) != 'robot.yaml':
-            out.append((path, Model.from_params(load_params(path, check_inertia=False))))
-    for path in sorted(glob(os.path.join(HERE, 'urdf', '*.urdf'))):
-        if os.path.basename(path) != 'rrp3.urdf':
-            out.append((path, Model.from_params(load_urdf_params(path, check_inertia=False))))
+    for path, load in files:
+        try:
+            out.append((path, Model.from_params(load(path, check_inertia=False))))
+        except RobotDescriptionError as e:      # e.g. a URDF whose chain needs a tip_link: built at first use
+            print(f'[rrp3_description] no shipped C kernels for {os.path.relpath(path, HERE)}: {e}')
     return out
 
 
