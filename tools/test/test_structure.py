@@ -37,8 +37,8 @@ NODE_MODULES = ("rrp3_controllers.node", "rrp3_sim.nodes")
 CONTROLLER_LIBRARY = ("rrp3_controllers", "rrp3_controllers.laws", "rrp3_controllers.core",
                       "rrp3_controllers.settings", "rrp3_controllers.trajectory")
 #: The ROS-facing modules: the only ones that import rclpy or message packages.
-ROS_MODULES = ("rrp3_ros.background", "rrp3_ros.lifecycle", "rrp3_ros.messages", "rrp3_ros.parameters",
-               "rrp3_ros.publishing", "rrp3_ros.spin", "rrp3_controllers.node",
+ROS_MODULES = ("rrp3_ros.background", "rrp3_ros.lifecycle", "rrp3_ros.messages", "rrp3_ros.naming",
+               "rrp3_ros.parameters", "rrp3_ros.publishing", "rrp3_ros.spin", "rrp3_controllers.node",
                "rrp3_sim.nodes", "rrp3_sim.experiment")
 ROS_DISTRIBUTIONS = ("rclpy", "rcl_interfaces", "rosgraph_msgs", "sensor_msgs", "std_msgs",
                      "geometry_msgs", "trajectory_msgs", "rrp3_msgs", "builtin_interfaces")

@@ -40,6 +40,7 @@ from rrp3_ros import settings as st
 from rrp3_ros import validation as v
 from rrp3_ros.gate import SubscriberGate
 from rrp3_ros.lifecycle import final_log, run_node
+from rrp3_ros.naming import suite_node
 from rrp3_ros.parameters import ValidatedParameters, given_value, print_help_if_asked
 from rrp3_ros.publishing import flush_publishers, hot_publisher_events, publisher_qos
 from rrp3_ros.spin import spin_until_shutdown
@@ -67,7 +68,6 @@ class ControllerNode:
     """Owns the rclpy node and the law."""
 
     def __init__(self) -> None:
-        from rclpy.node import Node
         from rclpy.parameter import Parameter
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from geometry_msgs.msg import PointStamped, WrenchStamped
@@ -76,7 +76,7 @@ class ControllerNode:
         from std_msgs.msg import Float64MultiArray, MultiArrayDimension
         from trajectory_msgs.msg import JointTrajectoryPoint
 
-        self.node = Node(itf.CONTROLLER_NODE, parameter_overrides=[
+        self.node = suite_node(itf.CONTROLLER_NODE, parameter_overrides=[
             Parameter('use_sim_time', Parameter.Type.BOOL, True)])
         self.log = self.node.get_logger()
         self.robot = None             # the model the controller believes (first _build)

@@ -8,20 +8,26 @@ from typing import Iterable
 from .validation import ParameterValueError
 
 def parse_expected_subscribers(name: str, entries, topics: Iterable[str]) -> dict[str, int]:
-    """``['TOPIC=N', ...]`` -> {topic: N}; topics are the node's published ones."""
+    """``['TOPIC=N', ...]`` -> {topic: N}; ``topics`` are the node's published
+    ones, by their relative names (rrp3_ros.interfaces). An entry names one
+    of them relative (``joint_states=2``) or as it is named with no namespace
+    (``/joint_states=2``); either counts the subscribers matched by that
+    publisher of the node, in whatever namespace the node runs."""
     topics = tuple(topics)
     out: dict[str, int] = {}
     for e in entries or ():          # [] arrives as None
         if e == '':
             continue
         topic, eq, count = str(e).partition('=')
-        if topic not in topics:
+        key = topic[1:] if topic.startswith('/') else topic
+        if key not in topics:
             raise ParameterValueError(
-                f'{name}: {e!r} names no topic this node publishes; valid: {", ".join(topics)} '
-                '(entries are TOPIC=N)')
+                f'{name}: {e!r} names no topic this node publishes; valid: '
+                f'{", ".join("/" + t for t in topics)} (entries are TOPIC=N; a topic relative, '
+                'or as named with no namespace)')
         if not eq or not count.isdigit():
             raise ParameterValueError(f'{name}: {e!r} must be TOPIC=N with N an integer >= 0')
-        out[topic] = int(count)
+        out[key] = int(count)
     return out
 
 

@@ -5,6 +5,11 @@ names from here. Nothing in this module imports rclpy.
 
 Conventions (README, "Interfaces"):
 
+Topic names are relative, as ros2_control's are: a node started in a
+namespace (``--ros-args -r __ns:=/arm1``) publishes and subscribes under it
+(``/arm1/joint_states``, ...). With no namespace they resolve to the names
+below.
+
 * ``/joint_states`` (sensor_msgs/JointState): position [rad | m], velocity
   [rad/s | m/s], effort [N m | N] = the effort the plant actually applied
   (after saturation) over the step that ended at the stamp.
@@ -16,17 +21,20 @@ Conventions (README, "Interfaces"):
   in the base frame (``frame_id: base_link``), as a wrist F/T sensor reports it.
   Pushing into a wall whose outward normal is -x reads force.x < 0.
 * ``/ee_pose`` (geometry_msgs/PoseStamped): the end-effector frame in base_link.
-* ``/clock`` (rosgraph_msgs/Clock): the simulation's time.
+* ``/clock`` (rosgraph_msgs/Clock): the simulation's time; relative too
+  (``/arm1/clock``), see CLOCK_REMAP.
 """
 from __future__ import annotations
 
 from typing import Optional
 
-JOINT_STATES = '/joint_states'
-EFFORT_COMMANDS = '/effort_controller/commands'
-WRENCH = '/ft_sensor/wrench'
-EE_POSE = '/ee_pose'
-CLOCK = '/clock'
+JOINT_STATES = 'joint_states'
+EFFORT_COMMANDS = 'effort_controller/commands'
+WRENCH = 'ft_sensor/wrench'
+EE_POSE = 'ee_pose'
+#: Relative like the others: each simulator publishes the clock of its
+#: namespace, and the suite's nodes follow that one (CLOCK_REMAP).
+CLOCK = 'clock'
 #: The controller node's state topic, relative to the node (``~/state``).
 CONTROLLER_STATE = '~/state'
 #: Optional reference topics of the controller node.
@@ -37,11 +45,12 @@ FORCE_REFERENCE = '~/wrench_reference'
 SIMULATOR_NODE = 'simulator'
 CONTROLLER_NODE = 'controller'
 RECORDER_NODE = 'recorder'
-#: ~/state of the controller node under its default name.
-CONTROLLER_STATE_TOPIC = f'/{CONTROLLER_NODE}/state'
+#: ~/state of the controller node under its default name, relative to the
+#: namespace (``/controller/state`` with none).
+CONTROLLER_STATE_TOPIC = f'{CONTROLLER_NODE}/state'
 
-#: The type of each of the suite's topics (what the recorder records by default).
-SUITE_TOPICS = {
+#: The type of each of the suite's topics, by relative name.
+SUITE_TYPES = {
     JOINT_STATES: 'sensor_msgs/msg/JointState',
     WRENCH: 'geometry_msgs/msg/WrenchStamped',
     EFFORT_COMMANDS: 'std_msgs/msg/Float64MultiArray',
@@ -49,6 +58,43 @@ SUITE_TOPICS = {
     CLOCK: 'rosgraph_msgs/msg/Clock',
     EE_POSE: 'geometry_msgs/msg/PoseStamped',
 }
+
+#: rclpy's TimeSource subscribes to the absolute ``/clock``. The suite's nodes
+#: are created with this local remap rule (rrp3_ros.naming.suite_node), which
+#: rcl expands in the node's namespace: a node in ``/arm1`` with use_sim_time
+#: follows ``/arm1/clock``, the clock of the simulator beside it; with no
+#: namespace it is ``/clock`` as before (README, "Interfaces").
+CLOCK_REMAP = ('--ros-args', '-r', f'/clock:={CLOCK}')
+
+
+def qualify(name: str, namespace: str = '/', node: str = '') -> str:
+    """``name`` fully qualified as rcl resolves it for a node named ``node``
+    in ``namespace`` (no remapping): an absolute name stays, a relative one
+    is put under the namespace, ``~`` is the node's own name. Pure; a node
+    has ``node.resolve_topic_name`` for the same with its remap rules."""
+    if not isinstance(name, str) or not name:
+        raise ValueError(f'topic name {name!r}: expected a non-empty string')
+    if not isinstance(namespace, str) or not namespace.startswith('/'):
+        raise ValueError(f'namespace {namespace!r}: expected an absolute namespace such as /arm1')
+    ns = namespace.rstrip('/')
+    if name.startswith('/'):
+        return name
+    if name == '~' or name.startswith('~/'):
+        if not node:
+            raise ValueError(f'topic name {name}: a private name needs the node\'s name')
+        return f'{ns}/{node}{name[1:]}'
+    return f'{ns}/{name}'
+
+
+def suite_topics(namespace: str = '/') -> dict:
+    """The suite's topics fully qualified in ``namespace``, with their types:
+    what a recorder started in that namespace records by default."""
+    return {qualify(t, namespace): typename for t, typename in SUITE_TYPES.items()}
+
+
+#: The suite's topics with no namespace (``/joint_states``, ...): the names in
+#: the bags of the experiment runner and of the fast mode.
+SUITE_TOPICS = suite_topics('/')
 
 BASE_FRAME = 'base_link'
 EE_FRAME = 'ee_link'

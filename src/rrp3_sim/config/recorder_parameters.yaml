@@ -23,7 +23,7 @@ recorder:
     type: string_array
     default_value: [""]
     read_only: true
-    description: "Topics to record (absolute names); [\"\"] = all the suite's topics (rrp3_sim.bag.SUITE_TOPICS)."
+    description: "Topics to record (absolute, or relative to the recorder's namespace); [\"\"] = all the suite's topics in its namespace (rrp3_ros.interfaces.SUITE_TYPES)."
   overwrite:
     type: bool
     default_value: false

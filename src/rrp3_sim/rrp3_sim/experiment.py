@@ -107,7 +107,7 @@ def expected_subscribers(scenario: Scenario) -> tuple[list[str], list[str]]:
     rec = set(scenario.record)
 
     def n(topic, others):
-        return f'{topic}={others + (topic in rec)}'
+        return f'{topic}={others + (itf.qualify(topic) in rec)}'
     force = int(LAWS[scenario.law].needs_force)
     sim = [n(itf.JOINT_STATES, 1), n(itf.WRENCH, force), n(itf.EE_POSE, 0),
            n(itf.CLOCK, 2)]                 # the controller (use_sim_time) and ClockWatch

@@ -51,8 +51,12 @@ from .settings import recorder_settings, simulator_settings
 
 #: Wall seconds between two progress lines.
 PROGRESS_S = 1.0
+#: The suite's topics as the fast mode's bags name them (no namespace, as
+#: the experiment runner's).
+JOINT_STATES, WRENCH, EE_POSE, EFFORT_COMMANDS, CONTROLLER_STATE = (itf.qualify(t) for t in (
+    itf.JOINT_STATES, itf.WRENCH, itf.EE_POSE, itf.EFFORT_COMMANDS, itf.CONTROLLER_STATE_TOPIC))
 #: The controller's topics: one message per answered state.
-ANSWER_TOPICS = (itf.EFFORT_COMMANDS, '/controller/state')
+ANSWER_TOPICS = (EFFORT_COMMANDS, CONTROLLER_STATE)
 
 
 class FastRunError(RuntimeError):
@@ -191,17 +195,17 @@ def _encoded(run: Lockstep, topic: str, stamps: Optional[tuple] = None, rows: bo
         raise FastRunError(f'{topic}: not a topic of the suite')
     sec, nsec = _stamps(states) if stamps is None else stamps
     stamp = {'header.stamp.sec': sec, 'header.stamp.nanosec': nsec}
-    if topic == itf.JOINT_STATES:
+    if topic == JOINT_STATES:
         fixed = {'header.frame_id': '', 'name': list(run.joint_names),
                  'position': 3, 'velocity': 3, 'effort': 3}
         cols = {**stamp, 'position': _rows([s.position for s in states]),
                 'velocity': _rows([s.velocity for s in states]),
                 'effort': _rows([s.effort for s in states])}
-    elif topic == itf.WRENCH:
+    elif topic == WRENCH:
         fixed = {'header.frame_id': itf.BASE_FRAME}
         cols = {**stamp, 'wrench.force': _rows([s.force for s in states]),
                 'wrench.torque': np.zeros((len(states), 3))}
-    elif topic == itf.EE_POSE:
+    elif topic == EE_POSE:
         fixed = {'header.frame_id': itf.BASE_FRAME}
         cols = {**stamp, 'pose.position': _rows([s.ee_position for s in states]),
                 'pose.orientation': _rows([s.ee_orientation for s in states])}
@@ -226,7 +230,7 @@ def answer_values(got: list, name: str, ts=None) -> list:
         if ts is None:
             from .bag import typestore
             ts = typestore()
-        node, arg = dict(ts.fielddefs[SUITE_TOPICS['/controller/state']][1])[name]
+        node, arg = dict(ts.fielddefs[SUITE_TOPICS[CONTROLLER_STATE]][1])[name]
         zero = (0.0,) * len(ts.fielddefs[arg][1]) if node == Nodetype.NAME else None
         values = [zero if v is None else v for v in values]
     return values
@@ -236,7 +240,7 @@ def _answer_messages(topic: str, got: list, rows: bool = False):
     if not got:
         return np.zeros((0, 0), dtype=np.uint8) if rows else []
     typename = SUITE_TOPICS[topic]
-    if topic == itf.EFFORT_COMMANDS:
+    if topic == EFFORT_COMMANDS:
         # The tag's length changes with the digits of the seconds: one layout per length.
         raws: list = [None] * len(got)
         by_len: dict = {}
@@ -361,13 +365,13 @@ def series(run: Lockstep, topics) -> tuple:
     js = Series(t, {'q': _columns([s.position for s in states]),
                     'qd': _columns([s.velocity for s in states]),
                     'effort': _columns([s.effort for s in states])}) \
-        if itf.JOINT_STATES in topics else None
-    w = Series(t, {'force': _columns([s.force for s in states])}) if itf.WRENCH in topics else None
+        if JOINT_STATES in topics else None
+    w = Series(t, {'force': _columns([s.force for s in states])}) if WRENCH in topics else None
     got = [a for a in answers if a is not None]
     cs = None
-    if '/controller/state' in topics and got:
+    if CONTROLLER_STATE in topics and got:
         cs = Series(np.array([a.sec + a.nanosec * 1e-9 for a in got]),
-                    message_columns(SUITE_TOPICS['/controller/state'],
+                    message_columns(SUITE_TOPICS[CONTROLLER_STATE],
                                     lambda name: answer_values(got, name)))
     return js, cs, w
 
@@ -426,7 +430,7 @@ def run(scenario: Scenario, out_dir, *, write_bag: bool = True, figures: bool = 
         f'{sum(counts.values())} messages' + (f' -> {out / "bag"}' if write_bag else ''))
     js, cs, w = series(lockstep, topics)
     if js is None:
-        raise FastRunError(f'{scenario.path}: record: the analysis needs {itf.JOINT_STATES}')
+        raise FastRunError(f'{scenario.path}: record: the analysis needs {JOINT_STATES}')
     m = analyze_series(js, cs, w, counts, out / 'figures' if figures else None, scenario,
                        bag=str(out / 'bag') if write_bag else None)
     m = outcome.with_status(

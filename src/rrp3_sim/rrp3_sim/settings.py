@@ -21,7 +21,7 @@ from rrp3_ros import validation as v
 from rrp3_ros.gate import parse_expected_subscribers
 from rrp3_ros.validation import ParameterValueError
 
-from .bag import COMPRESSIONS, STORAGES, SUITE_TOPICS
+from .bag import COMPRESSIONS, STORAGES
 from .plant import INTEGRATORS, PlantError, step_ns_for_rate
 from .wall import Wall, WallError
 
@@ -132,10 +132,12 @@ def simulator_cross_check(p: dict) -> SimSettings:
 def recorder_cross_check(p: dict) -> dict:
     """The recorder's own checks of a whole parameter set (each already
     checked against its schema entry) into its settings."""
-    topics = [t for t in p['topics'] if t] or list(SUITE_TOPICS)
+    # Relative names (the default: the suite's topics) are resolved in the
+    # recorder's namespace by the node (rrp3_ros.naming.resolved).
+    topics = [t for t in p['topics'] if t] or list(itf.SUITE_TYPES)
     for t in topics:
-        if not isinstance(t, str) or not t.startswith('/'):
-            raise ParameterValueError(f'topics: {t!r} is not an absolute topic name')
+        if not isinstance(t, str) or not t.strip() or t != t.strip():
+            raise ParameterValueError(f'topics: {t!r} is not a topic name')
     storage = v.choice('storage', p['storage'], tuple(STORAGES))
     compression = v.choice('compression', p['compression'], COMPRESSIONS)
     if compression != 'none' and storage != 'mcap':

@@ -34,11 +34,12 @@ from rrp3_ros import interfaces as itf
 from rrp3_ros import settings as st
 from rrp3_ros.lifecycle import final_log, install_stop_signals, stop_requested
 from rrp3_ros.messages import message_class
+from rrp3_ros.naming import resolved, suite_node, suite_topics_of
 from rrp3_ros.parameters import ValidatedParameters, print_help_if_asked
 from rrp3_ros.spin import ControlSpin
 from rrp3_ros.validation import ParameterValueError
 
-from ..bag import QOS_RETRY_S, SUITE_TOPICS, BagError, BagWriter, stamp_reader, typestore
+from ..bag import QOS_RETRY_S, BagError, BagWriter, stamp_reader, typestore
 from ..processes import RECORDER_DRAIN_MAX_S as DRAIN_MAX_S
 from ..settings import recorder_cross_check, recorder_schema
 
@@ -65,10 +66,9 @@ def rosbags_qos(q):
 
 class RecorderNode:
     def __init__(self) -> None:
-        from rclpy.node import Node
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-        self.node = Node(itf.RECORDER_NODE)
+        self.node = suite_node(itf.RECORDER_NODE)
         self.log = self.node.get_logger()
         self.params = ValidatedParameters(self.node, recorder_schema(), recorder_cross_check)
         s = self.params.settings
@@ -92,7 +92,11 @@ class RecorderNode:
         # Deep reliable history: the recorder wants every message (the nodes'
         # expected_subscribers make a run wait until it is matched).
         qos = QoSProfile(depth=itf.PUBLISHER_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
-        for topic in s['topics']:
+        # The topics as the node resolves them: a relative one (the default
+        # list is the suite's, relative) in the recorder's namespace.
+        self.suite = suite_topics_of(self.node)
+        self.clock_topic = resolved(self.node, itf.CLOCK)
+        for topic in dict.fromkeys(resolved(self.node, t) for t in s['topics']):
             typename = self._typename(topic)
             if typename is None:
                 continue
@@ -113,8 +117,8 @@ class RecorderNode:
         return [rosbags_qos(i.qos_profile) for i in infos]
 
     def _typename(self, topic: str):
-        if topic in SUITE_TOPICS:
-            return SUITE_TOPICS[topic]
+        if topic in self.suite:
+            return self.suite[topic]
         end = time.monotonic() + 5.0      # another topic: learn its type from the graph
         while time.monotonic() < end:
             for name, types in self.node.get_topic_names_and_types():
@@ -144,7 +148,7 @@ class RecorderNode:
 
     def _handler(self, topic: str, typename: str):
         stamp_of = stamp_reader(typename)
-        is_clock = topic == itf.CLOCK
+        is_clock = topic == self.clock_topic
 
         def handle(raw, info) -> None:
             src = info['source_timestamp']

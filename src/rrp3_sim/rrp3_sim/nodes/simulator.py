@@ -27,6 +27,7 @@ from rrp3_ros import interfaces as itf
 from rrp3_ros import settings as st
 from rrp3_ros.gate import SubscriberGate
 from rrp3_ros.lifecycle import final_log, run_node, running
+from rrp3_ros.naming import suite_node
 from rrp3_ros.parameters import ValidatedParameters, print_help_if_asked
 from rrp3_ros.publishing import flush_publishers, hot_publisher_events, publisher_qos
 from rrp3_ros.spin import ControlSpin
@@ -65,14 +66,13 @@ class SimulatorNode:
     """Owns the rclpy node, the plant and the stepping loop (run())."""
 
     def __init__(self) -> None:
-        from rclpy.node import Node
         from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
         from geometry_msgs.msg import PoseStamped, WrenchStamped
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray
 
-        self.node = Node(itf.SIMULATOR_NODE)
+        self.node = suite_node(itf.SIMULATOR_NODE)
         self.log = self.node.get_logger()
         self.params = ValidatedParameters(self.node, simulator_schema(), simulator_cross_check,
                                           self._apply_runtime)

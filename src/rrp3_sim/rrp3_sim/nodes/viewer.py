@@ -37,6 +37,7 @@ from rrp3_ros import interfaces as itf
 from rrp3_ros import settings as st
 from rrp3_ros.lifecycle import final_log, install_stop_signals, stop_requested
 from rrp3_ros.messages import message_class
+from rrp3_ros.naming import resolved, suite_node, suite_topics_of
 from rrp3_ros.parameters import ValidatedParameters, print_help_if_asked
 from rrp3_ros.spin import drain
 from rrp3_ros.validation import ParameterValueError
@@ -148,10 +149,9 @@ class Viewer:
     def __init__(self) -> None:
         import foxglove
         from foxglove.channels import FrameTransformsChannel, SceneUpdateChannel
-        from rclpy.node import Node
         from rclpy.parameter_client import AsyncParameterClient
 
-        self.node = Node(NODE)
+        self.node = suite_node(NODE)
         self.log = self.node.get_logger()
         self.params = ValidatedParameters(self.node, viewer_schema(), viewer_cross_check)
         s = self.params.settings
@@ -169,8 +169,11 @@ class Viewer:
         self._frames_at = 0.0
         self._joint_index = None
 
+        # The suite's topics in the viewer's namespace (/arm1/joint_states, ...).
+        self.suite = suite_topics_of(self.node)
+        self.js_topic, self.clock_topic = (resolved(self.node, t) for t in (itf.JOINT_STATES, itf.CLOCK))
         self.channels = {}
-        for topic, typename in SUITE_TOPICS.items():
+        for topic, typename in self.suite.items():
             self.channels[topic] = foxglove.Channel(topic, message_encoding='cdr', schema=foxglove.Schema(
                 name=typename, encoding='ros2msg', data=message_definition(typename)))
         self.channels[ROBOT_DESCRIPTION] = foxglove.Channel(
@@ -211,11 +214,11 @@ class Viewer:
     def wanted_ros_topics(self) -> set:
         with self.lock:
             on = {t for t, n in self.subscribers.items() if n > 0}
-        want = {t for t in on if t in SUITE_TOPICS}
+        want = {t for t in on if t in self.suite}
         if on & {TRANSFORMS, ARM}:
-            want.add(itf.JOINT_STATES)
+            want.add(self.js_topic)
         if on:
-            want.add(itf.CLOCK)
+            want.add(self.clock_topic)
         return want
 
     def update_subscriptions(self) -> None:
@@ -242,12 +245,12 @@ class Viewer:
 
     def _subscribe(self, topic: str):
         from rclpy.qos import QoSProfile, ReliabilityPolicy
-        typename = SUITE_TOPICS[topic]
+        typename = self.suite[topic]
         cls = message_class(typename)
         channel = self.channels[topic]
         stamp_of = stamp_reader(typename)
-        is_clock = topic == itf.CLOCK
-        is_states = topic == itf.JOINT_STATES
+        is_clock = topic == self.clock_topic
+        is_states = topic == self.js_topic
         sub = None
 
         def handle(raw) -> None:

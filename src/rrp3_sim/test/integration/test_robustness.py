@@ -122,8 +122,9 @@ def test_realtime_bag_ends_at_the_signal_with_every_step_under_load(ros, tmp_pat
     from mcap.reader import make_reader
     bag = tmp_path / 'bag'
     rec_topics = set(itf_topics())
-    sim_expect = [f'{t}={n + (t in rec_topics)}' for t, n in SIMULATOR_LISTENERS.items()]
-    ctl_expect = [f'{t}={n + (t in rec_topics)}' for t, n in CONTROLLER_LISTENERS.items()]
+    sim_expect = [f'{t}={n + (itf.qualify(t) in rec_topics)}' for t, n in SIMULATOR_LISTENERS.items()]
+    ctl_expect = [f'{t}={n + (itf.qualify(t) in rec_topics)}'
+                  for t, n in CONTROLLER_LISTENERS.items()]
     with busy_loops(2):
         rec = ros.start('recorder', 'recorder', params={'bag': str(bag),
                                                         'stats_file': str(tmp_path / 's.json')})
@@ -145,7 +146,7 @@ def test_realtime_bag_ends_at_the_signal_with_every_step_under_load(ros, tmp_pat
     with open(next(bag.glob('*.mcap')), 'rb') as f:
         for _, channel, message in make_reader(f).iter_messages():
             stamps.setdefault(channel.topic, []).append(message.log_time)
-    js = stamps[itf.JOINT_STATES]
+    js = stamps[itf.qualify(itf.JOINT_STATES)]
     # Every state the simulator published from t = 0 on, up to the signal:
     # nothing lost at the start, in the middle or at the tail. Its last state
     # (after its last step) may come after the recorder's own signal: then it
@@ -153,7 +154,7 @@ def test_realtime_bag_ends_at_the_signal_with_every_step_under_load(ros, tmp_pat
     import json
     after = json.loads((tmp_path / 's.json').read_text())['after_stop']
     assert js == [k * 1_000_000 for k in range(len(js))], (len(js), steps, js[:3], js[-3:])
-    for topic in (itf.JOINT_STATES, itf.CLOCK, itf.WRENCH, itf.EE_POSE):
+    for topic in map(itf.qualify, (itf.JOINT_STATES, itf.CLOCK, itf.WRENCH, itf.EE_POSE)):
         assert len(stamps[topic]) + after[topic] == steps + 1, (topic, after, steps)
         assert after[topic] <= 2, after     # its last state, and maybe the tail of the one before
     assert 'lag' in rec.output() and 'failed 0' in rec.output(), rec.output()[-2000:]
