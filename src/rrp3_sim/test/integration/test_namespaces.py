@@ -57,30 +57,38 @@ def _start_arm(ros, tmp_path, ns):
 @pytest.mark.alone
 @pytest.mark.timeout(240)
 def test_two_arms_in_their_namespaces_each_reach_their_target_without_crosstalk(ros, tmp_path):
+    probe = ros.probe()          # on the graph from the start: it sees every node come
     arms = {ns: _start_arm(ros, tmp_path, ns) for ns in ARMS}
     # The run's end: each simulator exits at its end_time, status ok.
     for ns, (rec, sim, ctl) in arms.items():
         assert sim.proc.wait(timeout=180) == 0, ros.logs()
         status = outcome.read_status(tmp_path / f'{ns.strip("/")}_status.json')
         assert status['status'] == outcome.OK, status
-    # The graph while the controllers and recorders still run: every topic is
-    # under an arm's namespace, nobody is on the root names, and each arm's
-    # clock is followed by its own controller and recorder only.
-    probe = ros.probe()
-    graph = {}
+    # The graph while the controllers and recorders still run: each arm's
+    # clock and states are followed by its own controller and recorder only,
+    # its commands by its own recorder, and nobody is on the root names.
+    expected = {}
     for ns in ARMS:
-        for rel in itf.SUITE_TYPES:
-            topic = itf.qualify(rel, ns)
-            graph[topic] = sorted(f'{i.node_namespace.rstrip("/")}/{i.node_name}'
-                                  for i in probe.node.get_subscriptions_info_by_topic(topic))
+        expected[itf.qualify(itf.CLOCK, ns)] = [f'{ns}/controller', f'{ns}/recorder']
+        expected[itf.qualify(itf.JOINT_STATES, ns)] = [f'{ns}/controller', f'{ns}/recorder']
+        expected[itf.qualify(itf.EFFORT_COMMANDS, ns)] = [f'{ns}/recorder']    # its simulator is gone
+
+    def subscribers(topic):
+        return sorted(f'{i.node_namespace.rstrip("/")}/{i.node_name}'
+                      for i in probe.node.get_subscriptions_info_by_topic(topic))
+    # (the graph as the probe discovers it: it may lag behind the messages)
+    seen = {}
+
+    def graph_is_expected():
+        seen.update({t: subscribers(t) for t in expected})
+        return seen == expected
+    try:
+        probe.wait_for(graph_is_expected, 60, 'the expected subscriptions on the graph')
+    except AssertionError as e:
+        raise AssertionError(f'{e}: {seen}, expected {expected}') from None
     root = {t: probe.node.count_publishers(t) + probe.node.count_subscribers(t)
             for t in itf.SUITE_TOPICS}
     assert root == {t: 0 for t in itf.SUITE_TOPICS}, root
-    for ns in ARMS:
-        q = lambda rel: graph[itf.qualify(rel, ns)]          # noqa: E731
-        assert q(itf.CLOCK) == [f'{ns}/controller', f'{ns}/recorder'], graph
-        assert q(itf.JOINT_STATES) == [f'{ns}/controller', f'{ns}/recorder'], graph
-        assert q(itf.EFFORT_COMMANDS) == [f'{ns}/recorder', f'{ns}/simulator'], graph
     for ns, (rec, sim, ctl) in arms.items():
         assert ctl.stop() == 0 and rec.stop(busy_max_s=60.0) == 0, ros.logs()
 
