@@ -64,7 +64,8 @@ SUITE_TYPES = {
 #: rcl expands in the node's namespace: a node in ``/arm1`` with use_sim_time
 #: follows ``/arm1/clock``, the clock of the simulator beside it; with no
 #: namespace it is ``/clock`` as before (README, "Interfaces").
-CLOCK_REMAP = ('--ros-args', '-r', f'/clock:={CLOCK}')
+CLOCK_RULE = ('/clock', CLOCK)
+CLOCK_REMAP = ('--ros-args', '-r', ':='.join(CLOCK_RULE))
 
 
 def qualify(name: str, namespace: str = '/', node: str = '') -> str:

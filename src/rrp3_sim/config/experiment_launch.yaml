@@ -8,6 +8,9 @@
 # (the controller, the simulator, and the recorder with record:=true, which
 # records every topic), so the bag holds the run from t = 0 and record:=false
 # does not wait for a recorder.
-simulator:
+#
+# A section /**/NAME applies to the node NAME in any namespace (namespace:=/arm1
+# runs /arm1/simulator); a section NAME applies to /NAME only.
+/**/simulator:
   ros__parameters:
     mode: realtime

@@ -2,7 +2,7 @@
     ros2 launch rrp3_sim experiment.launch.py controller:=joint_pd_gravity \
         [params_file:=F] [mode:=lockstep] [q_desired:=[...]] [x_desired:=[...]] \
         [use_sim_time:=true] [bag:=DIR] [overwrite:=true] [record:=true] [rviz:=false]
-        [view:=false] [view_port:=N]
+        [view:=false] [view_port:=N] [namespace:=/arm1]
 
 Arguments:
   controller    the control law (controller --help lists them)
@@ -21,6 +21,9 @@ Arguments:
   view          also start the viewer, a Foxglove WebSocket server (default false;
                 README, "Live view")
   view_port     the viewer's port; empty (default) = its default, 8765
+  namespace     the namespace of every node, e.g. /arm1: their topics move under it
+                (/arm1/joint_states, /arm1/clock, ...), so that two launches with two
+                namespaces run two arms side by side (README, "Launch"); empty (default) = none
 
 The simulator's and the controller's expected_subscribers (README, "Lockstep
 protocol") are set from what the launch starts: the controller, the simulator
@@ -39,7 +42,7 @@ from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
 from rrp3_sim.launch_args import (REQUIRED, exit_handler, expected_subscribers, flag,
-                                  given_parameters)
+                                  given_parameters, namespace)
 
 ARGUMENTS = (
     ('controller', 'joint_pd_gravity', 'The control law (controller --help lists them).'),
@@ -60,6 +63,8 @@ ARGUMENTS = (
      'installed; checked before anything starts).'),
     ('view', 'false', 'Also start the viewer, a Foxglove WebSocket server (README, "Live view").'),
     ('view_port', '', 'The viewer\'s port; empty = its default (8765).'),
+    ('namespace', '', 'The namespace of every node, e.g. /arm1 (their topics move under it); '
+     'empty = none.'),
 )
 
 
@@ -69,9 +74,10 @@ def _nodes(context):
     use_sim_time = flag('use_sim_time', args['use_sim_time'])
     record = flag('record', args['record'])
     expected = expected_subscribers(record, use_sim_time)
+    ns = namespace(args['namespace'])      # None: no namespace of its own
     share = FindPackageShare('rrp3_sim')
     controller = Node(package='rrp3_controllers', executable='controller', name='controller',
-                      output='screen', parameters=[
+                      output='screen', namespace=ns, parameters=[
                           params_file, {'controller': args['controller'],
                                         'use_sim_time': use_sim_time,
                                         'expected_subscribers': expected['controller']},
@@ -83,12 +89,12 @@ def _nodes(context):
             PythonLaunchDescriptionSource(PathJoinSubstitution([share, 'launch', 'sim.launch.py'])),
             launch_arguments={'params_file': params_file, 'mode': args['mode'],
                               'rviz': args['rviz'], 'view': args['view'],
-                              'view_port': args['view_port'],
+                              'view_port': args['view_port'], 'namespace': ns or '',
                               'expected_subscribers': str(expected['simulator'])}.items()),
         controller, exit_handler(controller, 'controller', REQUIRED)]
     if record:
         recorder = Node(package='rrp3_sim', executable='recorder', name='recorder',
-                        output='screen', parameters=[
+                        output='screen', namespace=ns, parameters=[
                             params_file, {'use_sim_time': use_sim_time},
                             given_parameters(args, ['bag', 'overwrite'])])
         nodes += [recorder, exit_handler(recorder, 'recorder', REQUIRED)]

@@ -1,6 +1,7 @@
 """The simulator alone:
     ros2 launch rrp3_sim sim.launch.py [params_file:=F] [mode:=lockstep] [rviz:=true] \
-        [expected_subscribers:=[/joint_states=2]] [view:=true [view_port:=8765]]
+        [expected_subscribers:=[/joint_states=2]] [view:=true [view_port:=8765]] \
+        [namespace:=/arm1]
 
 Arguments:
   params_file  a simulator params file (default: none, the node's defaults;
@@ -14,6 +15,9 @@ Arguments:
                README, "Live view"), showing the arm of params_file's
                robot_description_file
   view_port    the viewer's port; empty (default) = its default, 8765
+  namespace    the namespace of every node, e.g. /arm1: their topics move under it
+               (/arm1/joint_states, /arm1/clock, ...; README, "Interfaces");
+               empty (default) = none (or an including launch's PushRosNamespace)
 
 The launch ends when the simulator exits: at its end_time (exit status 0), or
 when it fails (ros2 launch then exits 1; the simulator exits 3 when its
@@ -29,34 +33,36 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
-from rrp3_sim.launch_args import (ENDS_RUN, OPTIONAL, check_rviz, exit_handler, flag,
-                                  given_parameters, viewer_parameters)
+from rrp3_sim.launch_args import (CLOCK_REMAPPINGS, ENDS_RUN, OPTIONAL, check_rviz, exit_handler,
+                                  flag, given_parameters, namespace, viewer_parameters)
 
 
 def _nodes(context):
     args = {n: LaunchConfiguration(n).perform(context)
-            for n in ('mode', 'rviz', 'expected_subscribers', 'view', 'view_port')}
+            for n in ('mode', 'rviz', 'expected_subscribers', 'view', 'view_port', 'namespace')}
     rviz = flag('rviz', args['rviz'])
     check_rviz(rviz)
+    ns = namespace(args['namespace'])      # None: no namespace of its own
     params_file = LaunchConfiguration('params_file').perform(context)
     sim = Node(package='rrp3_sim', executable='simulator', name='simulator', output='screen',
-               parameters=[*([params_file] if params_file else []),
+               namespace=ns, parameters=[*([params_file] if params_file else []),
                            given_parameters(args, ['mode', 'expected_subscribers'])])
     # Its exit ends the launch, with exit status 1 when it failed (launch_args.exit_outcome).
     actions = [sim, exit_handler(sim, 'simulator', ENDS_RUN)]
     if flag('view', args['view']):
         viewer = Node(package='rrp3_sim', executable='viewer', name='viewer', output='screen',
-                      parameters=[viewer_parameters(params_file, args['view_port'])])
+                      namespace=ns, parameters=[viewer_parameters(params_file, args['view_port'])])
         actions += [viewer, exit_handler(viewer, 'viewer', OPTIONAL)]
     if rviz:
         urdf = os.path.join(get_package_share_directory('rrp3_description'), 'urdf', 'rrp3.urdf')
         with open(urdf, encoding='utf-8') as f:
             robot_description = ParameterValue(f.read(), value_type=str)
+        # Not the suite's: told to follow the clock of their namespace.
         rsp = Node(package='robot_state_publisher', executable='robot_state_publisher',
                    parameters=[{'robot_description': robot_description, 'use_sim_time': True}],
-                   output='screen')
-        rviz2 = Node(package='rviz2', executable='rviz2', output='screen',
-                     parameters=[{'use_sim_time': True}])
+                   output='screen', namespace=ns, remappings=CLOCK_REMAPPINGS)
+        rviz2 = Node(package='rviz2', executable='rviz2', output='screen', namespace=ns,
+                     remappings=CLOCK_REMAPPINGS, parameters=[{'use_sim_time': True}])
         actions += [rsp, exit_handler(rsp, 'robot_state_publisher', OPTIONAL),
                     rviz2, exit_handler(rviz2, 'rviz2', OPTIONAL)]
     return actions
@@ -80,5 +86,8 @@ def generate_launch_description():
                               '(README, "Live view").'),
         DeclareLaunchArgument('view_port', default_value='',
                               description='The viewer\'s port; empty = its default (8765).'),
+        DeclareLaunchArgument('namespace', default_value='',
+                              description='The namespace of every node, e.g. /arm1 (their topics '
+                              'move under it); empty = none.'),
         OpaqueFunction(function=_nodes),
     ])

@@ -7,9 +7,12 @@ to the launch (exit_outcome, behind every node's OnProcessExit: exit_handler).
 """
 from __future__ import annotations
 
+import re
 from typing import Iterable, Optional
 
 import yaml
+
+from rrp3_ros import interfaces as itf
 
 from . import outcome
 
@@ -54,6 +57,27 @@ def given_parameters(args: dict, names: Iterable[str]) -> dict:
     return out
 
 
+#: A ROS namespace: tokens of letters, digits and _ (not starting with a
+#: digit) separated by /.
+_NAMESPACE = re.compile(r'/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*/?')
+#: The remap rule that makes a node other than the suite's (robot_state_publisher,
+#: RViz) follow the clock of its namespace, as the suite's nodes do by themselves
+#: (rrp3_ros.interfaces.CLOCK_RULE; README, "Interfaces").
+CLOCK_REMAPPINGS = [itf.CLOCK_RULE]
+
+
+def namespace(text: str) -> Optional[str]:
+    """The namespace launch argument: None for none (empty), else the absolute
+    namespace every node of the launch runs in (``arm1`` -> ``/arm1``)."""
+    t = str(text).strip()
+    if not t or t == '/':
+        return None
+    if not _NAMESPACE.fullmatch(t):
+        raise LaunchArgumentError(f'namespace:={text}: not a ROS namespace (expected e.g. /arm1: '
+                                  'letters, digits and _, not starting with a digit, between /)')
+    return '/' + t.strip('/')
+
+
 def expected_subscribers(record: bool, use_sim_time: bool) -> dict:
     """The expected_subscribers (README, "Lockstep protocol") of the experiment
     launch's simulator and controller, from whom the launch starts: the
@@ -92,7 +116,7 @@ def check_rviz(rviz: bool) -> None:
 def viewer_parameters(params_file: str, view_port: str = '') -> dict:
     """The viewer's parameters in a launch with view:=true: the simulated
     robot's robot_description_file from the simulator's section of params_file
-    (or its ``/**`` section), and view_port when given (empty: the viewer's
+    (or its ``/**/simulator`` or ``/**`` section), and view_port when given (empty: the viewer's
     default). The viewer shows the arm the simulator runs."""
     out = {}
     doc = {}
@@ -102,7 +126,7 @@ def viewer_parameters(params_file: str, view_port: str = '') -> dict:
                 doc = yaml.safe_load(f) or {}
         except OSError as e:
             raise LaunchArgumentError(f'params_file:={params_file}: {e.strerror}') from None
-    for section in ('/**', 'simulator', '/simulator'):
+    for section in ('/**', '/**/simulator', 'simulator', '/simulator'):
         p = ((doc.get(section) or {}).get('ros__parameters') or {}) if isinstance(doc, dict) else {}
         if 'robot_description_file' in p:
             out['robot_description_file'] = str(p['robot_description_file'])

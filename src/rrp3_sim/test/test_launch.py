@@ -41,9 +41,10 @@ def test_every_launch_argument_is_described_and_documented():
     readme = (SRC.parent / 'README.md').read_text()
     experiment = declared_arguments(PKG / 'launch' / 'experiment.launch.py')
     assert {'controller', 'params_file', 'use_sim_time', 'rviz', 'bag', 'overwrite', 'record',
-            'mode', 'q_desired', 'x_desired', 'view', 'view_port'} == set(experiment)
+            'mode', 'q_desired', 'x_desired', 'view', 'view_port', 'namespace'} == set(experiment)
     sim = declared_arguments(PKG / 'launch' / 'sim.launch.py')
-    assert {'params_file', 'mode', 'rviz', 'expected_subscribers', 'view', 'view_port'} == set(sim)
+    assert {'params_file', 'mode', 'rviz', 'expected_subscribers', 'view', 'view_port',
+            'namespace'} == set(sim)
     for path, args in (('experiment.launch.py', experiment), ('sim.launch.py', sim)):
         doc = ast.get_docstring(ast.parse((PKG / 'launch' / path).read_text()))
         for name, desc in args.items():
@@ -62,6 +63,28 @@ def test_launch_arguments_become_parameters_only_when_given():
     assert flag('rviz', 'True') and not flag('rviz', '0')
     with pytest.raises(LaunchArgumentError, match='rviz:=maybe: expected true or false'):
         flag('rviz', 'maybe')
+
+
+@pytest.mark.parametrize('text, ns', [('', None), ('  ', None), ('/', None), ('arm1', '/arm1'),
+                                      ('/arm1', '/arm1'), ('/robots/arm_2/', '/robots/arm_2')])
+def test_the_namespace_argument_is_absolute_or_none(text, ns):
+    from rrp3_sim.launch_args import namespace
+    assert namespace(text) == ns
+
+
+@pytest.mark.parametrize('text', ['/arm 1', '/1arm', '//arm1', '/arm1//x', 'arm-1', '~/arm'])
+def test_an_invalid_namespace_argument_is_refused_with_its_reason(text):
+    from rrp3_sim.launch_args import LaunchArgumentError, namespace
+    with pytest.raises(LaunchArgumentError, match=f'namespace:={re.escape(text)}: not a ROS namespace'):
+        namespace(text)
+
+
+def test_the_launch_tells_other_nodes_to_follow_the_clock_of_their_namespace():
+    from rrp3_ros import interfaces as itf
+    from rrp3_sim.launch_args import CLOCK_REMAPPINGS
+    # the rule the suite's nodes give themselves, as launch_ros takes remappings
+    assert CLOCK_REMAPPINGS == [('/clock', 'clock')]
+    assert itf.CLOCK_REMAP == ('--ros-args', '-r', '/clock:=clock')
 
 
 def test_rviz_without_its_packages_is_refused_before_anything_starts(monkeypatch, tmp_path):
