@@ -28,7 +28,7 @@ from rrp3_sim.scenario import ScenarioError, find_scenario, load_scenario
 ROOT = Path(__file__).resolve().parents[3]
 README = (ROOT / 'README.md').read_text()
 #: Commands a real ROS 2 install, Docker or a shell provides (checked by hand).
-EXTERNAL = {'cd', 'source', 'git', 'rosdep', 'docker'}
+EXTERNAL = {'cd', 'source', 'git', 'rosdep', 'docker', 'wait', 'kill'}
 
 
 def commands() -> list[list[str]]:
@@ -49,18 +49,33 @@ def commands() -> list[list[str]]:
 
 
 def ros_params(argv: list[str]) -> dict:
-    """-p name:=value pairs after --ros-args, values parsed as ROS 2 parses them (YAML)."""
+    """-p name:=value pairs after --ros-args, values parsed as ROS 2 parses them (YAML);
+    remaps (-r from:=to, e.g. -r __ns:=/arm1) are taken apart and left out."""
     assert argv[:1] == ['--ros-args'], argv
     out, it = {}, iter(argv[1:])
     for w in it:
-        assert w == '-p', f'unexpected {w!r} in {argv}'
+        assert w in ('-p', '-r'), f'unexpected {w!r} in {argv}'
         name, value = next(it).split(':=', 1)
+        if w == '-r':
+            assert name and value, argv
+            continue
         out[name] = yaml.safe_load(value)
     return out
 
 
 def check_node_parameters(exe: str, params: dict, tmp_path: Path) -> None:
-    """Through the nodes' own validation, as a scenario's sections."""
+    """Through the nodes' own validation, as a scenario's sections (the
+    parameters a scenario leaves to the runner, through the node's settings)."""
+    from rrp3_sim.scenario import RUNNER_OWNED
+    owned = {k: params.pop(k) for k in list(params) if k in RUNNER_OWNED}
+    if exe == 'simulator':
+        from rrp3_sim.settings import simulator_settings
+        simulator_settings(owned)
+    elif owned:
+        from rrp3_controllers.settings import PUBLISHED
+        from rrp3_ros.gate import parse_expected_subscribers
+        assert set(owned) == {'expected_subscribers'}, owned
+        parse_expected_subscribers('expected_subscribers', owned['expected_subscribers'], PUBLISHED)
     doc = {'duration': 1.0, 'controller': {'controller': 'joint_pd_gravity'}, 'simulator': {}}
     section = doc['controller'] if exe == 'controller' else doc['simulator']
     section.update({k: v for k, v in params.items() if k != 'mode'})
@@ -150,6 +165,9 @@ def test_readme_command(cmd, tmp_path):
         elif exe == 'viewer':
             from rrp3_sim.settings import viewer_settings
             viewer_settings(ros_params(args))
+        elif exe == 'recorder':
+            from rrp3_sim.settings import recorder_settings
+            recorder_settings(ros_params(args))
         elif exe == 'analyze':
             from rrp3_sim.analysis.cli import parser as analyze_parser
             analyze_parser().parse_args(args)                   # SystemExit on a bad option
