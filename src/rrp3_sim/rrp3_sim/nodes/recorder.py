@@ -72,6 +72,11 @@ class RecorderNode:
         self.log = self.node.get_logger()
         self.params = ValidatedParameters(self.node, recorder_schema(), recorder_cross_check)
         s = self.params.settings
+        # The topics as the node resolves them: a relative one (the default
+        # list is the suite's, relative) in the recorder's namespace.
+        self.suite = suite_topics_of(self.node)
+        self.clock_topic = resolved(self.node, itf.CLOCK)
+        topics = list(dict.fromkeys(resolved(self.node, t) for t in s['topics']))
         try:
             self.bag = BagWriter(Path(s['bag']), s['storage'], s['overwrite'], s['compression'],
                                  s['reorder_window_ns'], qos_of=self.offered_qos)
@@ -92,11 +97,7 @@ class RecorderNode:
         # Deep reliable history: the recorder wants every message (the nodes'
         # expected_subscribers make a run wait until it is matched).
         qos = QoSProfile(depth=itf.PUBLISHER_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
-        # The topics as the node resolves them: a relative one (the default
-        # list is the suite's, relative) in the recorder's namespace.
-        self.suite = suite_topics_of(self.node)
-        self.clock_topic = resolved(self.node, itf.CLOCK)
-        for topic in dict.fromkeys(resolved(self.node, t) for t in s['topics']):
+        for topic in topics:
             typename = self._typename(topic)
             if typename is None:
                 continue

@@ -118,3 +118,12 @@ def test_two_arms_in_their_namespaces_each_reach_their_target_without_crosstalk(
         other = np.array(next(a['q_desired'] for n, a in ARMS.items() if n != ns))
         assert np.max(np.abs(q_end - mine)) < 1e-3, (ns, q_end.tolist())
         assert np.max(np.abs(q_end - other)) > 0.5, (ns, q_end.tolist())
+
+
+@pytest.mark.timeout(60)
+def test_a_recorder_given_an_invalid_topic_name_says_why_and_writes_no_bag(ros, tmp_path):
+    rec = ros.start('recorder', 'recorder', '-r', '__ns:=/arm1', params={
+        'bag': str(tmp_path / 'bag'), 'topics': ['joint_states', 'bad name']})
+    assert rec.proc.wait(timeout=50) == outcome.EXIT_FAILED, rec.output()
+    assert "topics: 'bad name' is not a valid topic name" in rec.output(), rec.output()
+    assert not (tmp_path / 'bag').exists()
