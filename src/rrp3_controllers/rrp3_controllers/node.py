@@ -51,7 +51,7 @@ from .core import Answer, ControllerCore
 from .laws import JOINT, LAWS, TASK
 from .trajectory import Constant
 
-TOPICS = f"""topics:
+TOPICS = f"""topics (relative: under the node's namespace, README "Interfaces"):
   subscribes {itf.JOINT_STATES} (sensor_msgs/JointState), {itf.WRENCH} (force laws)
              {itf.JOINT_REFERENCE} (trajectory_msgs/JointTrajectoryPoint: a joint set-point,
                 optional velocities and accelerations; joint-space laws)

@@ -53,7 +53,7 @@ WATCHDOG_LOG_S = 5.0
 #: gives the factor).
 MAX_CATCH_UP_STEPS = 2
 
-TOPICS = f"""topics:
+TOPICS = f"""topics (relative: under the node's namespace, README "Interfaces"):
   publishes  {itf.JOINT_STATES} (sensor_msgs/JointState)
              {itf.WRENCH} (geometry_msgs/WrenchStamped, the environment's wrench on the
                 end-effector, base frame, frame_id {itf.BASE_FRAME})
