@@ -23,7 +23,7 @@ Arguments:
   view_port     the viewer's port; empty (default) = its default, 8765
   namespace     the namespace of every node, e.g. /arm1: their topics move under it
                 (/arm1/joint_states, /arm1/clock, ...), so that two launches with two
-                namespaces run two arms side by side (README, "Launch"); empty (default) = none
+                namespaces run two arms side by side (README, "Namespaces"); empty (default) = none
 
 The simulator's and the controller's expected_subscribers (README, "Lockstep
 protocol") are set from what the launch starts: the controller, the simulator
