@@ -73,6 +73,14 @@ controller:
       The robot the controller believes (its model): a robot YAML (DH) or a .urdf; empty = the
       packaged robot.yaml.
       The simulator keeps its own.
+  check_inertia:
+    type: bool
+    default_value: true
+    read_only: true
+    description: >-
+      Refuse a model whose link inertias are physically invalid (not positive definite, or
+      breaking the triangle inequality); false accepts a published model as it is (the
+      classic Puma 560).
   payload_mass:
     type: double
     default_value: 0.0
@@ -86,10 +94,9 @@ controller:
     type: double_array
     default_value: [0.5, -0.1, 0.5]
     description: >-
-      Joint-space target [rad, m, rad] (joint-space laws); inside the joint limits of the
-      controller's model (robot.yaml).
-    validation:
-      fixed_size<>: [3]
+      Joint-space target [rad | m] (joint-space laws), one per joint of the controller's
+      model, inside its joint limits; the default is the report arm's (3 joints): give it for
+      another arm.
   x_desired:
     type: double_array
     default_value: [0.4, -0.45, 0.15]
@@ -102,16 +109,20 @@ controller:
   kp:
     type: double_array
     default_value: [100.0, 100.0, 100.0]
-    description: "Proportional gains, per joint or per base-frame axis."
+    description: >-
+      Proportional gains: joint-space laws, one per joint or one value for every joint;
+      task-space laws, one per base-frame axis.
     validation:
-      fixed_size<>: [3]
+      not_empty<>: []
       lower_element_bounds<>: [0.0]
   kd:
     type: double_array
     default_value: [20.0, 20.0, 20.0]
-    description: "Derivative gains, per joint or per base-frame axis."
+    description: >-
+      Derivative gains: joint-space laws, one per joint or one value for every joint;
+      task-space laws, one per base-frame axis.
     validation:
-      fixed_size<>: [3]
+      not_empty<>: []
       lower_element_bounds<>: [0.0]
   kf:
     type: double_array
@@ -216,11 +227,11 @@ controller:
 # 5000 N/m (test_laws_closed_loop.py sweeps it).
 laws:
   joint_pd_gravity:
-    kp: [100.0, 400.0, 25.0]     # N m/rad, N/m, N m/rad
-    kd: [20.0, 80.0, 5.0]        # N m s/rad, N s/m, N m s/rad
+    kp: [100.0, 400.0, 25.0]     # N m/rad, N/m, N m/rad (the report arm's: give kp for another)
+    kd: [20.0, 80.0, 5.0]        # N m s/rad, N s/m, N m s/rad (likewise)
   joint_inverse_dynamics:
-    kp: [100.0, 100.0, 100.0]    # 1/s^2 (w_n = 10 rad/s)
-    kd: [20.0, 20.0, 20.0]       # 1/s (critically damped)
+    kp: [100.0]                  # 1/s^2, every joint (w_n = 10 rad/s): any arm
+    kd: [20.0]                   # 1/s (critically damped)
   operational_pd_gravity:
     kp: [1000.0, 1000.0, 1000.0] # N/m
     kd: [100.0, 100.0, 100.0]    # N s/m (zeta 0.8-1.1 for the arm's 2-4 kg task-space inertia)

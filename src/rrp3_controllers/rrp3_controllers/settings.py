@@ -86,7 +86,8 @@ def defaults(law_name: str) -> dict:
 
 def controller_robot(p: dict):
     """The model the controller believes: robot_description, else
-    robot_description_file (empty: the packaged robot), up to tip_link, with payload_mass at the end-effector (raises ParameterValueError)."""
+    robot_description_file (empty: the packaged robot), up to tip_link, with
+    payload_mass at the end-effector, check_inertia (raises ParameterValueError)."""
     return v.robot_of(p, p['payload_mass'])
 
 
@@ -110,10 +111,14 @@ def law_settings(law_cls, robot, p: dict) -> dict:
     if why is not None:
         raise ParameterValueError(f'controller: {law_cls.name} cannot run on {robot.params.name} '
                                   f'({robot.n} joints: {", ".join(robot.joint_names)}): {why}')
-    law = law_cls(robot, **{k: p[k] for k in law_cls.parameters})
-    target = v.vector(TARGET[law_cls.space], p[TARGET[law_cls.space]], len(robot.joint_names))
-    if law_cls.space == JOINT:
+    name = TARGET[law_cls.space]
+    if law_cls.space == JOINT:        # one per joint; a task-space target is a 3-D point
+        target = v.per_joint(name, p[name], robot,
+                             hint="the default is the report arm's; give the target of this arm")
         check_joint_target(robot, target)
+    else:
+        target = v.vector(name, p[name], 3)
+    law = law_cls(robot, **{k: p[k] for k in law_cls.parameters})
     return {
         'law': law,
         'target': target,

@@ -11,7 +11,8 @@ def test_each_law_declares_the_node_parameters_and_its_own_with_its_gains():
     full = cs.schema()
     own = cs.node_parameters(full)
     assert own == ['controller', 'expected_subscribers', 'trajectory_duration',
-                   'robot_description', 'tip_link', 'robot_description_file', 'payload_mass']
+                   'robot_description', 'tip_link', 'robot_description_file', 'check_inertia',
+                   'payload_mass']
     for name, law in LAWS.items():
         sch = cs.law_schema(name)
         assert list(sch.params)[:len(own)] == own and set(sch.params) == set(own) | set(law.parameters)

@@ -88,24 +88,28 @@ def rotation(name: str, value) -> np.ndarray:
 
 
 def robot_model(robot_description_file: str, payload_mass, robot_description: str = '',
-                tip_link: str = ''):
+                tip_link: str = '', check_inertia: bool = True):
     """The robot model of the parameters robot_description (URDF text, as
     robot_state_publisher and ros2_control take it; when non-empty it wins),
     else robot_description_file (a robot YAML or a .urdf; "" = the packaged
     robot.yaml), the chain ending at tip_link ("" = the URDF's only leaf), with
     payload_mass [kg, >= 0, a point mass at the end-effector origin added to
-    the last link]; ParameterValueError naming the parameter."""
+    the last link]; ParameterValueError naming the parameter. ``check_inertia``
+    False accepts physically invalid link inertias as published (the classic
+    Puma 560's; rrp3_description.load_robot's check_inertia)."""
     from rrp3_description import load_robot, load_robot_description
     mass = scalar('payload_mass', payload_mass, minimum=0.0)
     tip = str(tip_link).strip() or None
     if str(robot_description).strip():
         try:
-            robot = load_robot_description(str(robot_description), tip_link=tip)
+            robot = load_robot_description(str(robot_description), tip_link=tip,
+                                           check_inertia=bool(check_inertia))
         except (OSError, ValueError) as e:
             raise ParameterValueError(f'robot_description: {e}') from None
     else:
         try:
-            robot = load_robot(str(robot_description_file) or None, tip_link=tip)
+            robot = load_robot(str(robot_description_file) or None, tip_link=tip,
+                               check_inertia=bool(check_inertia))
         except (OSError, ValueError) as e:
             raise ParameterValueError(f'robot_description_file: {e}') from None
     return robot.with_payload(mass)
@@ -113,6 +117,33 @@ def robot_model(robot_description_file: str, payload_mass, robot_description: st
 
 def robot_of(p: dict, payload_mass=0.0):
     """robot_model of a node's parameters (dotted names): robot_description,
-    robot_description_file, tip_link."""
+    robot_description_file, tip_link, check_inertia."""
     return robot_model(p['robot_description_file'], payload_mass, p.get('robot_description', ''),
-                       p.get('tip_link', ''))
+                       p.get('tip_link', ''), p.get('check_inertia', True))
+
+
+def joints_of(robot) -> str:
+    """"7 values (one per joint of panda: panda_joint1, ...)": how many values
+    a per-joint parameter of this robot takes, for a message."""
+    return (f'{robot.n} values (one per joint of {robot.params.name}: '
+            f'{", ".join(robot.joint_names)})')
+
+
+def per_joint(name: str, value, robot, minimum: float | None = None, one: bool = False,
+              hint: str = '') -> np.ndarray:
+    """A per-joint parameter of ``robot``: n finite values (optionally >=
+    minimum); with ``one``, a single value applies to every joint. A wrong
+    length is a ParameterValueError naming the parameter, the robot, n and
+    its joint names (and ``hint``: what to give)."""
+    try:
+        x = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ParameterValueError(f'{name} must be {joints_of(robot)}, got {plain(value)!r}') from None
+    n = robot.n
+    if one and x.shape == (1,):
+        x = np.full(n, x[0])
+    if x.shape != (n,):
+        either = ' or 1 (for every joint)' if one else ''
+        raise ParameterValueError(f'{name} must have {joints_of(robot)}{either}, got {len(x)}: '
+                                  f'{x.tolist()}' + (f' ({hint})' if hint else ''))
+    return vector(name, x, n, minimum=minimum)

@@ -33,18 +33,16 @@ simulator:
     description: "rk4 or semi_implicit_euler (rrp3_sim.plant.INTEGRATORS)."
   initial_positions:
     type: double_array
-    default_value: [0.0, -0.15, 0.0]
+    default_value: []
     read_only: true
-    description: "q at t = 0 [rad, m, rad]; inside the joint limits."
-    validation:
-      fixed_size<>: [3]
+    description: >-
+      q at t = 0 [rad | m], one per joint of the robot, inside the joint limits; [] = the
+      robot's home (the report arm's: [0.0, -0.15, 0.0]).
   initial_velocities:
     type: double_array
-    default_value: [0.0, 0.0, 0.0]
+    default_value: []
     read_only: true
-    description: "qd at t = 0 [rad/s, m/s, rad/s]."
-    validation:
-      fixed_size<>: [3]
+    description: "qd at t = 0 [rad/s | m/s], one per joint of the robot; [] = zeros."
   robot_description:
     type: string
     default_value: ""
@@ -63,7 +61,17 @@ simulator:
     type: string
     default_value: ""
     read_only: true
-    description: "The simulated robot: a robot YAML (DH) or a .urdf; empty = the packaged robot.yaml."
+    description: >-
+      The simulated robot: a robot YAML (DH) or a .urdf (a path, or
+      package://rrp3_description/urdf/panda.urdf); empty = the packaged robot.yaml.
+  check_inertia:
+    type: bool
+    default_value: true
+    read_only: true
+    description: >-
+      Refuse a robot whose link inertias are physically invalid (not positive definite, or
+      breaking the triangle inequality); false accepts a published model as it is (the
+      classic Puma 560).
   payload_mass:
     type: double
     default_value: 0.0
@@ -125,16 +133,18 @@ simulator:
   safe_damping:
     type: double_array
     default_value: [2.0, 20.0, 0.5]
-    description: "Damping of gravity_hold per joint [N m s/rad | N s/m]."
+    description: >-
+      Damping of gravity_hold per joint [N m s/rad | N s/m], or one value for every joint;
+      the default is the report arm's (3 joints): give it for another arm.
     validation:
-      fixed_size<>: [3]
+      not_empty<>: []
       lower_element_bounds<>: [0.0]
   friction_viscous:
     type: double_array
     default_value: [-1.0]
     description: >-
-      Viscous friction per joint [N m s/rad | N s/m], >= 0; [-1.0] keeps the robot
-      description's.
+      Viscous friction per joint [N m s/rad | N s/m], >= 0, one per joint of the robot;
+      [-1.0] keeps the robot description's.
   wall:
     enabled:
       type: bool

@@ -45,6 +45,13 @@ viewer:
     description: >-
       Robot YAML or .urdf of the simulated arm (the simulator's parameter of the same name); empty = the
       packaged robot.yaml. Gives the URDF and the link frames.
+  check_inertia:
+    type: bool
+    default_value: true
+    read_only: true
+    description: >-
+      Refuse a robot whose link inertias are physically invalid; false accepts a published
+      model as it is (the simulator's parameter of the same name).
   parameter_nodes:
     type: string_array
     default_value: [simulator, controller]

@@ -17,7 +17,9 @@ Arguments:
   overwrite     the recorder replaces an existing bag; empty = the params file's (default
                 false: an existing bag is refused, and the launch ends)
   record        start the recorder (default true)
-  rviz          also start robot_state_publisher and RViz with the URDF (default false)
+  rviz          also start robot_state_publisher and RViz with the URDF (default false):
+                the simulated robot's (sim.launch.py); a .urdf robot also goes to the
+                simulator and the controller as robot_description
   view          also start the viewer, a Foxglove WebSocket server (default false;
                 README, "Live view")
   view_port     the viewer's port; empty (default) = its default, 8765
@@ -39,7 +41,7 @@ from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
 from rrp3_sim.launch_args import (REQUIRED, exit_handler, expected_subscribers, flag,
-                                  given_parameters)
+                                  given_parameters, robot_parameters, urdf_parameters)
 
 ARGUMENTS = (
     ('controller', 'joint_pd_gravity', 'The control law (controller --help lists them).'),
@@ -70,9 +72,12 @@ def _nodes(context):
     record = flag('record', args['record'])
     expected = expected_subscribers(record, use_sim_time)
     share = FindPackageShare('rrp3_sim')
+    # The controller's model: its own section's robot, else the simulated one
+    # (sim.launch.py); a URDF also as robot_description, as ros2_control takes it.
+    robot = robot_parameters(params_file, 'controller')
     controller = Node(package='rrp3_controllers', executable='controller', name='controller',
                       output='screen', parameters=[
-                          params_file, {'controller': args['controller'],
+                          params_file, urdf_parameters(robot), {'controller': args['controller'],
                                         'use_sim_time': use_sim_time,
                                         'expected_subscribers': expected['controller']},
                           given_parameters(args, ['q_desired', 'x_desired'])])

@@ -9,7 +9,10 @@ Arguments:
   expected_subscribers  the start guarantee's counts, a list of TOPIC=N
                (README, "Lockstep protocol"); empty (default) = the params file's
   rviz         also start robot_state_publisher with the URDF, and RViz
-               (default false); checked before anything starts
+               (default false); checked before anything starts. The URDF is
+               the simulated robot's (params_file's robot_description, or its
+               robot_description_file: a .urdf's text, or the URDF generated
+               from a robot YAML); a URDF is also the simulator's robot_description
   view         also start the viewer, a Foxglove WebSocket server (default false;
                README, "Live view"), showing the arm of params_file's
                robot_description_file
@@ -20,9 +23,6 @@ when it fails (ros2 launch then exits 1; the simulator exits 3 when its
 integration diverged, 2 for an invalid parameter). Any node's failure ends
 it the same way; closing RViz or the viewer does not.
 """
-import os
-
-from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
@@ -30,7 +30,8 @@ from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
 from rrp3_sim.launch_args import (ENDS_RUN, OPTIONAL, check_rviz, exit_handler, flag,
-                                  given_parameters, viewer_parameters)
+                                  given_parameters, robot_parameters, robot_urdf,
+                                  urdf_parameters, viewer_parameters)
 
 
 def _nodes(context):
@@ -39,19 +40,20 @@ def _nodes(context):
     rviz = flag('rviz', args['rviz'])
     check_rviz(rviz)
     params_file = LaunchConfiguration('params_file').perform(context)
+    robot = robot_parameters(params_file)          # the simulated robot, for every node here
+    urdf = urdf_parameters(robot)                  # its URDF text, when it is a URDF
     sim = Node(package='rrp3_sim', executable='simulator', name='simulator', output='screen',
-               parameters=[*([params_file] if params_file else []),
+               parameters=[*([params_file] if params_file else []), urdf,
                            given_parameters(args, ['mode', 'expected_subscribers'])])
     # Its exit ends the launch, with exit status 1 when it failed (launch_args.exit_outcome).
     actions = [sim, exit_handler(sim, 'simulator', ENDS_RUN)]
     if flag('view', args['view']):
         viewer = Node(package='rrp3_sim', executable='viewer', name='viewer', output='screen',
-                      parameters=[viewer_parameters(params_file, args['view_port'])])
+                      parameters=[{**viewer_parameters(params_file, args['view_port']), **urdf}])
         actions += [viewer, exit_handler(viewer, 'viewer', OPTIONAL)]
     if rviz:
-        urdf = os.path.join(get_package_share_directory('rrp3_description'), 'urdf', 'rrp3.urdf')
-        with open(urdf, encoding='utf-8') as f:
-            robot_description = ParameterValue(f.read(), value_type=str)
+        # The same URDF as the nodes': robot_state_publisher's frames are the simulated arm's.
+        robot_description = ParameterValue(robot_urdf(robot)[0], value_type=str)
         rsp = Node(package='robot_state_publisher', executable='robot_state_publisher',
                    parameters=[{'robot_description': robot_description, 'use_sim_time': True}],
                    output='screen')

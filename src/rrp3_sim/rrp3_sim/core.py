@@ -26,6 +26,7 @@ from typing import NamedTuple, Optional
 
 from .plant import Plant, PlantDiverged
 from .sensor import ForceSensor
+from .settings import for_robot
 
 _isfinite = math.isfinite
 #: What offer() did with a command.
@@ -56,7 +57,7 @@ def simulated_robot(settings):
     the controller may not know)."""
     from rrp3_ros.validation import robot_model
     return robot_model(settings.robot_file, settings.payload_mass, settings.robot_description,
-                       settings.tip_link)
+                       settings.tip_link, settings.check_inertia)
 
 
 def quaternion(T) -> tuple[float, float, float, float]:
@@ -87,7 +88,9 @@ class SimulatorCore:
     (nodes.simulator.SimSettings); ``robot``: the robot description they name.
     ``mode``: 'lockstep' or 'realtime', the rules offer() applies (default
     settings.mode; the fast run steps in lockstep whatever the scenario's).
-    Raises PlantError for an invalid initial state.
+    The per-joint settings are sized for the robot (settings.for_robot:
+    ParameterValueError for a wrong length). Raises PlantError for an
+    invalid initial state.
 
     Commands: offer() each one received, with the stamp its tag names (None:
     untagged); in lockstep, expect_answer() when a new state is published.
@@ -97,7 +100,7 @@ class SimulatorCore:
 
     def __init__(self, robot, settings, mode: Optional[str] = None) -> None:
         self.robot0 = robot
-        self.settings = settings
+        self.settings = settings = for_robot(settings, robot)
         self.lockstep = (mode or settings.mode) == 'lockstep'
         self.n = len(robot.joint_names)
         end_ns = round(settings.end_time * 1e9) if settings.end_time > 0.0 else None
@@ -131,8 +134,9 @@ class SimulatorCore:
         return ForceSensor(self.plant.h, s.noise_std, s.filter_cutoff, s.seed)
 
     def apply(self, settings) -> None:
-        """Accepted runtime parameters: friction, wall, sensor, timeouts, safe effort."""
-        self.settings = settings
+        """Accepted runtime parameters: friction, wall, sensor, timeouts, safe effort
+        (ParameterValueError for a per-joint value of the wrong length)."""
+        self.settings = settings = for_robot(settings, self.robot0)
         self._timeout_ns = settings.command_timeout * 1e9
         self.plant.robot = self._robot_for(settings)
         self.plant.wall = settings.wall

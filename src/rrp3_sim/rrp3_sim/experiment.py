@@ -57,6 +57,9 @@ from .scenario import (Scenario, ScenarioError, empty_output_dir, find_scenario,
 CONNECT_TIMEOUT_S = 60.0
 #: Where the simulator writes how its run ended (its status_file parameter).
 SIM_STATUS_FILE = 'simulator_status.json'
+#: The simulator's parameters that name its robot, which the viewer takes too
+#: (it draws the simulated arm).
+VIEWER_ROBOT = ('robot_description', 'robot_description_file', 'tip_link', 'check_inertia')
 
 
 class ExperimentError(RuntimeError):
@@ -161,8 +164,8 @@ def _run(scenario: Scenario, out: Path, analysis: bool, quiet: bool, storage: Op
     }
     if view_port is not None:
         _check_port_free(view_port)
-        files['viewer'] = ({'port': view_port, 'robot_description_file':
-                            scenario.simulator.get('robot_description_file', '')}, 'viewer')
+        files['viewer'] = ({'port': view_port, **{k: scenario.simulator[k] for k in VIEWER_ROBOT
+                                                  if k in scenario.simulator}}, 'viewer')
     for name, (params, _) in files.items():
         (out / 'params' / f'{name}.yaml').write_text(params_file(params))
     (out / 'scenario.yaml').write_text(scenario.path.read_text())

@@ -192,8 +192,9 @@ def _encoded(run: Lockstep, topic: str, stamps: Optional[tuple] = None, rows: bo
     sec, nsec = _stamps(states) if stamps is None else stamps
     stamp = {'header.stamp.sec': sec, 'header.stamp.nanosec': nsec}
     if topic == itf.JOINT_STATES:
+        n = len(run.joint_names)
         fixed = {'header.frame_id': '', 'name': list(run.joint_names),
-                 'position': 3, 'velocity': 3, 'effort': 3}
+                 'position': n, 'velocity': n, 'effort': n}
         cols = {**stamp, 'position': _rows([s.position for s in states]),
                 'velocity': _rows([s.velocity for s in states]),
                 'effort': _rows([s.effort for s in states])}
@@ -244,10 +245,11 @@ def _answer_messages(topic: str, got: list, rows: bool = False):
             by_len.setdefault(len(a.tag.encode()), []).append(j)
         if rows and len(by_len) > 1:
             return None                     # messages of different lengths: no rows
+        n = len(got[0].effort)             # one effort per joint
         for length, idx in by_len.items():
             lay = Layout.of(typename, {'layout.dim': 1, 'layout.dim.0.label': Text(length),
-                                       'layout.dim.0.size': 3, 'layout.dim.0.stride': 3,
-                                       'layout.data_offset': 0, 'data': 3})
+                                       'layout.dim.0.size': n, 'layout.dim.0.stride': n,
+                                       'layout.data_offset': 0, 'data': n})
             cols = {'layout.dim.0.label': [got[j].tag.encode() for j in idx],
                     'data': _rows([got[j].effort for j in idx])}
             if rows:

@@ -89,12 +89,13 @@ def check_rviz(rviz: bool) -> None:
             'or launch with rviz:=false)')
 
 
-def viewer_parameters(params_file: str, view_port: str = '') -> dict:
-    """The viewer's parameters in a launch with view:=true: the simulated
-    robot's robot_description_file from the simulator's section of params_file
-    (or its ``/**`` section), and view_port when given (empty: the viewer's
-    default). The viewer shows the arm the simulator runs."""
-    out = {}
+#: The parameters that name a node's robot (the simulator's, the controller's, the viewer's).
+ROBOT_PARAMETERS = ('robot_description', 'robot_description_file', 'tip_link', 'check_inertia')
+
+
+def node_section(params_file: str, node: str) -> dict:
+    """The parameters params_file gives node: its ``/**`` section, then the
+    node's own (``node`` or ``/node``) over it; {} without a file."""
     doc = {}
     if params_file:
         try:
@@ -102,10 +103,61 @@ def viewer_parameters(params_file: str, view_port: str = '') -> dict:
                 doc = yaml.safe_load(f) or {}
         except OSError as e:
             raise LaunchArgumentError(f'params_file:={params_file}: {e.strerror}') from None
-    for section in ('/**', 'simulator', '/simulator'):
+        except yaml.YAMLError as e:
+            raise LaunchArgumentError(f'params_file:={params_file}: not valid YAML ({e})') from None
+    out: dict = {}
+    for section in ('/**', node, '/' + node):
         p = ((doc.get(section) or {}).get('ros__parameters') or {}) if isinstance(doc, dict) else {}
-        if 'robot_description_file' in p:
-            out['robot_description_file'] = str(p['robot_description_file'])
+        out.update(p if isinstance(p, dict) else {})
+    return out
+
+
+def robot_parameters(params_file: str, node: str = 'simulator') -> dict:
+    """The ROBOT_PARAMETERS params_file gives node (node_section)."""
+    p = node_section(params_file, node)
+    return {k: p[k] for k in ROBOT_PARAMETERS if k in p}
+
+
+def robot_urdf(robot: dict) -> tuple[str, bool]:
+    """(the URDF text of the robot that ROBOT_PARAMETERS ``robot`` name, whether
+    it is a URDF given as such): robot_description itself; a .urdf file's text
+    (a path or package://); for a robot YAML (empty: the packaged one) the URDF
+    rrp3_description.urdf.generate_urdf makes of it, False. robot_state_publisher
+    gets this text, so that it shows the arm the nodes run. LaunchArgumentError
+    naming the file if it cannot be read."""
+    from rrp3_description.params import load_params
+    from rrp3_description.paths import packaged_robot_yaml, resolve_robot_path
+    from rrp3_description.urdf import generate_urdf
+    text = str(robot.get('robot_description', '') or '')
+    if text.strip():
+        return text, True
+    name = str(robot.get('robot_description_file', '') or '')
+    try:
+        path = resolve_robot_path(name) if name else packaged_robot_yaml()
+        if path.suffix.lower() == '.urdf':
+            return path.read_text(encoding='utf-8'), True
+        return generate_urdf(load_params(path, check_inertia=bool(
+            robot.get('check_inertia', True)))), False
+    except (OSError, ValueError) as e:
+        raise LaunchArgumentError(f'robot_description_file:={name}: {e}') from None
+
+
+def urdf_parameters(robot: dict) -> dict:
+    """What the launch passes a node besides params_file for the robot
+    ``robot`` (robot_parameters): robot_description, the URDF text, when
+    the robot is a URDF (the text robot_state_publisher gets, as
+    ros2_control takes it); {} for a robot YAML."""
+    text, is_urdf = robot_urdf(robot)
+    return {'robot_description': text} if is_urdf else {}
+
+
+def viewer_parameters(params_file: str, view_port: str = '') -> dict:
+    """The viewer's parameters in a launch with view:=true: the simulated
+    robot's ROBOT_PARAMETERS from the simulator's section of params_file
+    (or its ``/**`` section), and view_port when given (empty: the viewer's
+    default). The viewer shows the arm the simulator runs."""
+    out = {k: (str(x) if k != 'check_inertia' else bool(x))
+           for k, x in robot_parameters(params_file).items()}
     if str(view_port).strip():
         try:
             out['port'] = int(str(view_port).strip())

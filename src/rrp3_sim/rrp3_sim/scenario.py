@@ -5,6 +5,10 @@ A scenario file (see config/scenarios/*.yaml)::
     name: joint_pd_gravity           # optional; default: the file's stem
     description: Report 5.1 ...      # optional, one line
     duration: 3.0                    # s of simulation time (> 0)
+    robot:                           # optional; default: the report arm (robot.yaml)
+      description_file: package://rrp3_description/urdf/panda.urdf
+      tip_link: panda_link8          # optional (a URDF's link; default: its only leaf)
+      check_inertia: true            # optional; false accepts a published model as it is
     simulator:                       # simulator parameters (simulator --help)
       initial_positions: [0.0, -0.15, 0.0]
       wall: {enabled: true, stiffness: 2000.0}
@@ -14,6 +18,17 @@ A scenario file (see config/scenarios/*.yaml)::
     record: [/joint_states, ...]     # optional; default: all the suite's topics
     recorder:                        # optional: recorder parameters (recorder --help)
       storage: sqlite3               #   but bag, stats_file, topics (= record)
+
+``robot:`` gives the robot once, for both nodes: ``description_file`` (a
+robot YAML or a ``.urdf``: a path relative to the scenario file, an absolute
+one, or ``package://rrp3_description/...``) becomes the simulator's and the
+controller's ``robot_description_file``, ``tip_link`` and ``check_inertia``
+their parameters of that name, unless a section sets its own (a mismatch
+study: the controller believes another model than the one simulated). The
+per-joint parameters then take one value per joint of that robot
+(``initial_positions``, ``q_desired``, ``kp`` and ``kd`` of a joint law, ...);
+a bare number for a list parameter is that one-element list (``kp: 100.0``:
+every joint's gain, where the law takes one value for all).
 
 Values not given keep the nodes' defaults (their parameter schemas,
 ``config/*_parameters.yaml``). Lockstep is the default mode of a scenario, so
@@ -37,7 +52,11 @@ from rrp3_ros.validation import ParameterValueError
 from .bag import SUITE_TOPICS
 from .settings import recorder_schema, recorder_settings, simulator_schema, simulator_settings
 
-TOP_KEYS = {'name', 'description', 'duration', 'simulator', 'controller', 'record', 'recorder'}
+TOP_KEYS = {'name', 'description', 'duration', 'robot', 'simulator', 'controller', 'record',
+            'recorder'}
+#: The keys of a scenario's `robot:`, and the node parameter each becomes.
+ROBOT_KEYS = {'description_file': 'robot_description_file', 'tip_link': 'tip_link',
+              'check_inertia': 'check_inertia'}
 #: Simulator parameters the runner sets itself, and from what.
 RUNNER_OWNED = {'end_time': 'from duration', 'expected_subscribers': 'the recorder and the controller',
                 'status_file': 'DIR/simulator_status.json'}
@@ -83,11 +102,54 @@ def _check_given(path: Path, section: str, schema, given: dict, owned: dict) -> 
     return flat
 
 
-def _resolve_simulator(path: Path, given: dict) -> dict:
+def _robot(path: Path, given) -> dict:
+    """A scenario's `robot:` as node parameters (ROBOT_KEYS), its file resolved
+    against the scenario's directory (a package:// URI stays as it is)."""
+    if given is None:
+        return {}
+    if not isinstance(given, dict):
+        _fail(path, 'robot', 'expected a mapping with description_file (and optional '
+              'tip_link, check_inertia)')
+    for k in given:
+        if k not in ROBOT_KEYS:
+            _fail(path, f'robot.{k}', 'unknown key; expected one of ' + ', '.join(ROBOT_KEYS))
+    out = {}
+    f = given.get('description_file')
+    if not isinstance(f, str) or not f.strip():
+        _fail(path, 'robot.description_file', 'expected a robot YAML or .urdf (a path relative '
+              f'to the scenario, absolute, or package://PKG/PATH), got {f!r}')
+    f = f.strip()
+    if not f.startswith('package://'):
+        file = Path(f) if Path(f).is_absolute() else path.parent / f
+        if not file.is_file():
+            _fail(path, 'robot.description_file', f'{file}: no such file')
+        f = str(file.resolve())
+    out['robot_description_file'] = f
+    if 'tip_link' in given:
+        tip = given['tip_link']
+        if not isinstance(tip, str):
+            _fail(path, 'robot.tip_link', f'expected a link name, got {tip!r}')
+        out['tip_link'] = tip
+    if 'check_inertia' in given:
+        if not isinstance(given['check_inertia'], bool):
+            _fail(path, 'robot.check_inertia', f'expected true or false, got '
+                  f'{given["check_inertia"]!r}')
+        out['check_inertia'] = given['check_inertia']
+    return out
+
+
+def _lists(schema, flat: dict) -> dict:
+    """A bare number given for a list parameter as that one-element list."""
+    return {k: [x] if (k in schema and schema.params[k].type.endswith('_array')
+                       and isinstance(x, (int, float)) and not isinstance(x, bool)) else x
+            for k, x in flat.items()}
+
+
+def _resolve_simulator(path: Path, given: dict, robot: Optional[dict] = None) -> dict:
     schema = simulator_schema()
-    flat = _check_given(path, 'simulator', schema, given, RUNNER_OWNED)
+    flat = _lists(schema, _check_given(path, 'simulator', schema, given, RUNNER_OWNED))
     # Lockstep is a scenario's default mode (a rerun gives the same bag).
-    resolved = {**schema.defaults(), 'mode': 'lockstep', **flat}
+    resolved = {**schema.defaults(), 'mode': 'lockstep', **(robot or {}), **flat}
     try:
         settings = simulator_settings(resolved)
         resolved = st.build(schema, resolved)          # the checked values (doubles as doubles)
@@ -95,19 +157,22 @@ def _resolve_simulator(path: Path, given: dict) -> dict:
         _fail(path, 'simulator', str(e))
     from .core import simulated_robot
     from .plant import Plant, PlantError
+    from .settings import for_robot
     try:
-        Plant(simulated_robot(settings), settings.step_ns, settings.integrator, settings.wall,
+        robot_model = simulated_robot(settings)
+        settings = for_robot(settings, robot_model)
+        Plant(robot_model, settings.step_ns, settings.integrator, settings.wall,
               settings.q0, settings.qd0)
     except (PlantError, OSError, ValueError) as e:
         _fail(path, 'simulator', str(e))
     return resolved
 
 
-def _resolve_controller(path: Path, given: dict) -> dict:
+def _resolve_controller(path: Path, given: dict, robot: Optional[dict] = None) -> dict:
     from rrp3_controllers.laws import LAWS
     from rrp3_controllers.settings import law_schema, resolve
 
-    flat = flatten(given)
+    flat = {**(robot or {}), **flatten(given)}
     name = flat.get('controller')
     if name is None:
         _fail(path, 'controller.controller', f'missing; expected one of {", ".join(LAWS)}')
@@ -120,7 +185,7 @@ def _resolve_controller(path: Path, given: dict) -> dict:
             _fail(path, f'controller.{k}', f'not a parameter of {name}; expected one of '
                   + ', '.join(sorted(schema.params)))
     try:
-        resolved, _ = resolve(flat)
+        resolved, _ = resolve(_lists(schema, flat))
     except ParameterValueError as e:
         _fail(path, 'controller', str(e))
     return resolved
@@ -172,11 +237,12 @@ def load_scenario(path) -> Scenario:
     name = doc.get('name', path.stem)
     if not isinstance(name, str) or not name or '/' in name:
         _fail(path, 'name', f'expected a non-empty name without "/", got {name!r}')
+    robot = _robot(path, doc.get('robot'))
     return Scenario(
         path=path, name=name, description=str(doc.get('description', '')),
         duration=float(duration),
-        simulator=_resolve_simulator(path, doc.get('simulator', {})),
-        controller=_resolve_controller(path, doc.get('controller') or {}),
+        simulator=_resolve_simulator(path, doc.get('simulator') or {}, robot),
+        controller=_resolve_controller(path, doc.get('controller') or {}, robot),
         record=tuple(record),
         recorder=_resolve_recorder(path, doc.get('recorder') or {}))
 
@@ -196,8 +262,12 @@ def empty_output_dir(out: Path, overwrite: bool, error: type = ScenarioError) ->
 
 
 def params_file(node_params: dict) -> str:
-    """A ROS 2 params file (``/**: ros__parameters:``) of dotted parameters."""
-    return st.params_file(node_params)
+    """A ROS 2 params file (``/**: ros__parameters:``) of dotted parameters.
+    An empty list is left out: ROS 2 cannot type ``[]`` in a params file, and
+    the parameters whose empty list means something (initial_positions: the
+    robot's home, initial_velocities: zeros) have it as their default."""
+    return st.params_file({k: x for k, x in node_params.items()
+                           if not (isinstance(x, (list, tuple)) and len(x) == 0)})
 
 
 def shipped_scenarios() -> list[Path]:

@@ -9,6 +9,7 @@ against its schema entry, then the node's own checks).
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from datetime import datetime
 from typing import Optional
@@ -54,7 +55,12 @@ def recorder_settings(given: dict, base: Optional[dict] = None) -> dict:
 
 @dataclass(frozen=True)
 class SimSettings:
-    """The simulator's parameters, validated."""
+    """The simulator's parameters, validated.
+
+    The per-joint ones (q0, qd0, safe_damping, friction_viscous) are as given
+    until :func:`for_robot` sizes them for the robot (``sized``): an empty q0
+    is the robot's home, an empty qd0 zeros, one safe_damping value every
+    joint's."""
 
     step_ns: int
     mode: str
@@ -64,6 +70,7 @@ class SimSettings:
     robot_file: str
     robot_description: str          #: URDF text; wins over robot_file when non-empty
     tip_link: str
+    check_inertia: bool
     payload_mass: float
     end_time: float
     command_timeout: float
@@ -78,6 +85,30 @@ class SimSettings:
     filter_cutoff: float
     seed: int
     status_file: str = ''
+    sized: bool = False             #: for_robot checked the per-joint values
+
+
+#: The simulator's parameters whose empty list for_robot fills from the robot
+#: (initial_positions: its home, initial_velocities: zeros), and their SimSettings field.
+SIZED_BY_ROBOT = {'initial_positions': 'q0', 'initial_velocities': 'qd0'}
+
+
+def for_robot(s: SimSettings, robot) -> SimSettings:
+    """s with its per-joint values sized for ``robot`` (the simulated one):
+    ParameterValueError naming the parameter, the robot, n and its joints for
+    a wrong length. Already sized settings are returned as they are."""
+    if s.sized:
+        return s
+    hint = "the default is the report arm's; give one value per joint, or one for all"
+    q0 = (np.array(robot.home, dtype=float) if len(s.q0) == 0
+          else v.per_joint('initial_positions', s.q0, robot))
+    qd0 = np.zeros(robot.n) if len(s.qd0) == 0 else v.per_joint('initial_velocities', s.qd0, robot)
+    damping = v.per_joint('safe_damping', s.safe_damping, robot, minimum=0.0, one=True,
+                          hint=hint if len(s.safe_damping) == 3 else '')
+    friction = (None if s.friction_viscous is None
+                else v.per_joint('friction_viscous', s.friction_viscous, robot, minimum=0.0))
+    return dataclasses.replace(s, q0=q0, qd0=qd0, safe_damping=damping, friction_viscous=friction,
+                               sized=True)
 
 
 def simulator_cross_check(p: dict) -> SimSettings:
@@ -91,7 +122,7 @@ def simulator_cross_check(p: dict) -> SimSettings:
     if friction.tolist() == [-1.0]:
         friction = None
     else:
-        friction = v.vector('friction_viscous', friction, 3, minimum=0.0)
+        friction = v.vector('friction_viscous', friction, len(friction), minimum=0.0)
     try:     # validated whether enabled or not: enabling it later must not be the first check
         wall = Wall(tuple(v.vector('wall.point', p['wall.point']).tolist()),
                     tuple(v.vector('wall.normal', p['wall.normal']).tolist()),
@@ -106,11 +137,12 @@ def simulator_cross_check(p: dict) -> SimSettings:
         step_ns=step_ns,
         mode=p['mode'],                       # one_of<> in the schema
         integrator=v.choice('integrator', p['integrator'], INTEGRATORS),
-        q0=v.vector('initial_positions', p['initial_positions']),
-        qd0=v.vector('initial_velocities', p['initial_velocities']),
+        q0=v.vector('initial_positions', p['initial_positions'], len(p['initial_positions'])),
+        qd0=v.vector('initial_velocities', p['initial_velocities'], len(p['initial_velocities'])),
         robot_file=str(p['robot_description_file']),
         robot_description=str(p['robot_description']),
         tip_link=str(p['tip_link']),
+        check_inertia=bool(p['check_inertia']),
         payload_mass=v.scalar('payload_mass', p['payload_mass'], minimum=0.0),
         end_time=v.scalar('end_time', p['end_time'], minimum=0.0),
         command_timeout=v.scalar('command_timeout', p['command_timeout'], positive=True),
@@ -119,7 +151,7 @@ def simulator_cross_check(p: dict) -> SimSettings:
         expected_subscribers=parse_expected_subscribers(
             'expected_subscribers', p['expected_subscribers'], PUBLISHED),
         safe_effort=v.choice('safe_effort', p['safe_effort'], SAFE_EFFORTS),
-        safe_damping=v.gains('safe_damping', p['safe_damping']),
+        safe_damping=v.gains('safe_damping', p['safe_damping'], len(p['safe_damping'])),
         friction_viscous=friction,
         wall=wall,
         noise_std=v.scalar('ft_sensor.noise_std', p['ft_sensor.noise_std'], minimum=0.0),

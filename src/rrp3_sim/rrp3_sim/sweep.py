@@ -133,11 +133,11 @@ def flatten_metrics(metrics: dict) -> dict:
 
 def _saturated(metrics: dict, scenario) -> bool:
     """Did any joint's applied effort reach its limit?"""
-    from rrp3_description import load_robot
+    from rrp3_ros.validation import robot_of
     peak = metrics.get('peak_effort')
     if peak is None:
         return False
-    limit = load_robot(scenario.simulator.get('robot_description_file') or None).effort_limit
+    limit = robot_of(scenario.simulator).effort_limit     # the simulated robot's
     return any(p >= (1.0 - 1e-9) * lim for p, lim in zip(peak, limit))
 
 

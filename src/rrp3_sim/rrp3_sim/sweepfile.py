@@ -19,8 +19,10 @@ A sweep file (see config/sweeps/*.yaml)::
 
 A key is ``duration``, ``simulator.<parameter>`` or ``controller.<parameter>``
 (dotted names, as in the scenario and ``--help``), optionally followed by
-``.<index>`` to set one element of a list parameter. A number given for a
-list parameter sets every element (``controller.kf: 0.001`` is kf = [0.001]*3).
+``.<index>`` to set one element of a list parameter (an initial_positions
+not given is the robot's home: ``simulator.initial_positions.1`` sets joint 2
+of it). A number given for a list parameter sets every element
+(``controller.kf: 0.001`` is kf = [0.001]*3).
 
 Every grid point is checked with the scenario loader when the file is loaded
 (and each random key with the centre of its distribution), so an error names
@@ -44,6 +46,7 @@ from rrp3_description.resources import flatten, unflatten
 
 from .scenario import (RUNNER_OWNED, Scenario, ScenarioError, find_scenario, load_scenario,
                        read_mapping)
+from .settings import SIZED_BY_ROBOT, for_robot, simulator_settings
 
 TOP_KEYS = {'scenario', 'grid', 'random', 'figures'}
 RANDOM_KEYS = {'samples', 'seed', 'keys'}
@@ -144,7 +147,7 @@ def _parse_key(base: Scenario, key: str) -> tuple[str, str, int | None]:
         return section, rest, None
     head, _, tail = rest.rpartition('.')
     if head in params and tail.isdigit():
-        value = params[head]
+        value = _current(base, section, head)
         if not isinstance(value, list):
             raise ValueError(f'{section}.{head} is not a list, it has no element {tail}')
         if int(tail) >= len(value):
@@ -153,6 +156,18 @@ def _parse_key(base: Scenario, key: str) -> tuple[str, str, int | None]:
     settable = set(params) - (RUNNER_OWNED if section == 'simulator' else set())
     raise ValueError(f'{section} has no parameter {rest!r}; expected one of '
                      + ', '.join(sorted(settable)))
+
+
+def _current(base: Scenario, section: str, param: str):
+    """The base scenario's value of a parameter, as the node runs it: an
+    empty initial_positions or initial_velocities is the robot's home or
+    zeros (settings.for_robot), so that ``.<index>`` sets one joint of it."""
+    value = getattr(base, section)[param]
+    if section == 'simulator' and param in SIZED_BY_ROBOT and value == []:
+        from .core import simulated_robot
+        s = simulator_settings(base.simulator)
+        value = getattr(for_robot(s, simulated_robot(s)), SIZED_BY_ROBOT[param]).tolist()
+    return value
 
 
 def run_scenario_text(base: Scenario, overrides: dict, name: str, doc: dict | None = None) -> str:
@@ -165,7 +180,7 @@ def run_scenario_text(base: Scenario, overrides: dict, name: str, doc: dict | No
         if section == 'duration':
             doc['duration'] = value
             continue
-        current = given[section].get(param, getattr(base, section)[param])
+        current = given[section].get(param, _current(base, section, param))
         if index is not None:
             current = list(current)
             current[index] = value

@@ -68,7 +68,7 @@ def test_the_first_frame_is_the_runs_first_state_and_the_drawing_shows_the_data(
     # The first frame is the arm at the scenario's initial positions, and its last chain
     # point the end-effector the simulator published first (an independent FK).
     assert a.t[0] == js.t[0] == 0.0
-    q0 = np.asarray(sc.simulator['initial_positions'])
+    q0 = np.asarray(sc.simulator['initial_positions'] or robot.home)      # [] = the home
     np.testing.assert_allclose(js['q'][0], q0)
     expected = np.array([T[:3, 3] for T in robot.frames(q0)])
     np.testing.assert_allclose(a.chain[0], expected, atol=1e-12)

@@ -21,7 +21,8 @@ from rrp3_ros.parameters import BUILTIN
 from rrp3_ros.validation import ParameterValueError
 from rrp3_sim.processes import executable
 from rrp3_sim.scenario import ScenarioError, load_scenario
-from rrp3_sim.settings import recorder_schema, simulator_schema, simulator_settings
+from rrp3_description import load_robot
+from rrp3_sim.settings import for_robot, recorder_schema, simulator_schema, simulator_settings
 
 
 @pytest.fixture
@@ -68,14 +69,19 @@ def _assert_declared(node, schema: st.Schema, given: dict) -> None:
     assert declared == set(schema.params), declared ^ set(schema.params)
     for name, p in schema.params.items():
         (d,) = node.describe_parameters([name])
-        assert d.type == ros_type(p).value, name
-        assert d.description == p.description and d.read_only == p.read_only, name
-        assert d.additional_constraints == p.constraints(), name
         value = node.get_parameter(name).value
         if p.type.endswith('_array'):
             value = list(value)
         assert value == given.get(name, p.default), name
-        assert node.get_parameter(name).type_ == Parameter.Type[ros_type(p).name], name
+        # rclpy types an empty list as a byte array whatever the descriptor says
+        # (ROS 2 cannot type []): an empty default (initial_positions: the
+        # robot's home) is declared so, with its value [].
+        kind = (Parameter.Type.BYTE_ARRAY if p.type.endswith('_array') and value == []
+                else Parameter.Type[ros_type(p).name])
+        assert d.type == kind.value, name
+        assert d.description == p.description and d.read_only == p.read_only, name
+        assert d.additional_constraints == p.constraints(), name
+        assert node.get_parameter(name).type_ == kind, name
 
 
 @pytest.mark.parametrize('kind, law', [('simulator', None), ('recorder', None)]
@@ -283,9 +289,10 @@ def test_refusals_print_plain_numbers():
                          ({'payload_mass': np.float64(-1.0)}, 'payload_mass must be >= 0.0, '
                                                               'got -1.0'),
                          ({'initial_positions': [np.float64(0.0), np.float64(0.1)]},
-                          'initial_positions must have 3 values, got 2: [0.0, 0.1]')):
+                          'initial_positions must have 3 values (one per joint of rrp3: joint1, '
+                          'joint2, joint3), got 2: [0.0, 0.1]')):
         with pytest.raises(ParameterValueError) as e:
-            simulator_settings(given)
+            for_robot(simulator_settings(given), load_robot())     # the per-joint ones: sized
         assert str(e.value) == words and 'np.' not in str(e.value)
     from rrp3_ros import validation as v
     with pytest.raises(ParameterValueError) as e:

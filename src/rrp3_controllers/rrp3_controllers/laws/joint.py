@@ -1,6 +1,8 @@
 """Joint-space laws: the report's sections 5.1 and 5.2."""
 from __future__ import annotations
 
+import numpy as np
+
 from rrp3_ros import validation as v
 from ..trajectory import Constant, components
 from .base import JOINT, ControlLaw, LawOutput, Measurement, floats
@@ -8,18 +10,27 @@ from .base import JOINT, ControlLaw, LawOutput, Measurement, floats
 
 class _JointGainsLaw(ControlLaw):
     """A joint-space law with per-joint gains kp, kd and a q_desired set-point
-    (the reference it starts with when none is given)."""
+    (the reference it starts with when none is given), on any serial arm.
+
+    kp, kd: one value per joint of the robot, or one value for every joint
+    (ParameterValueError naming the gain, the robot and its joints otherwise);
+    q_desired: one value per joint.
+    """
 
     space = JOINT
     parameters = ('kp', 'kd', 'q_desired')
     _kernel: str       #: the robot kernel the law evaluates (robot.kernel)
 
     def __init__(self, robot, kp, kd, q_desired=None, reference=None) -> None:
-        if reference is None and q_desired is not None:
-            reference = Constant(v.vector('q_desired', q_desired, 3))
+        if reference is None:
+            reference = Constant(np.zeros(robot.n) if q_desired is None
+                                 else v.per_joint('q_desired', q_desired, robot))
         super().__init__(robot, reference)
-        self.kp = v.gains('kp', kp)
-        self.kd = v.gains('kd', kd)
+        hint = "the default is the report arm's; give one value per joint, or one for all"
+        self.kp = v.per_joint('kp', kp, robot, minimum=0.0, one=True,
+                              hint=hint if len(np.ravel(kp)) == 3 else '')
+        self.kd = v.per_joint('kd', kd, robot, minimum=0.0, one=True,
+                              hint=hint if len(np.ravel(kd)) == 3 else '')
         # Both laws are a few float operations per joint: they run on Python
         # floats and the robot's one-state kernels (a numpy call on a (3,)
         # array costs as much as ~20 float operations).

@@ -35,7 +35,8 @@ from rrp3_ros.validation import ParameterValueError
 from .. import outcome
 from ..core import ANSWERING, REJECTED, SILENT, SimulatorCore, simulated_robot
 from ..plant import PlantError
-from ..settings import PUBLISHED, SimSettings, simulator_cross_check, simulator_schema  # noqa: F401
+from ..settings import (PUBLISHED, SimSettings, for_robot, simulator_cross_check,  # noqa: F401
+                        simulator_schema)
 
 #: At the end of a run (end_time) the simulator waits this long at most for
 #: its reliable subscribers to acknowledge what it published before its
@@ -74,11 +75,11 @@ class SimulatorNode:
 
         self.node = Node(itf.SIMULATOR_NODE)
         self.log = self.node.get_logger()
-        self.params = ValidatedParameters(self.node, simulator_schema(), simulator_cross_check,
+        self.robot0 = None            # the simulated robot (first _build; read-only parameters)
+        self.params = ValidatedParameters(self.node, simulator_schema(), self._build,
                                           self._apply_runtime)
         s = self.params.settings
-        robot = simulated_robot(s)
-        self.robot0 = robot
+        robot = self.robot0
         # What the node computes per step lives in the core (shared with the
         # fast in-process run): the node turns its outputs into messages.
         try:
@@ -115,10 +116,19 @@ class SimulatorNode:
         self._last_reject_log = -math.inf
         self.periods_ns: list[int] = []
         self.log.info(
-            f'simulator: {s.mode} at {1e9 / s.step_ns:g} Hz ({s.integrator}), '
+            f'simulator: {robot.params.name} ({robot.n} joints: {", ".join(robot.joint_names)}), '
+            f'{s.mode} at {1e9 / s.step_ns:g} Hz ({s.integrator}), '
             f'q0 = {s.q0.tolist()}, wall {"on: " + str(s.wall) if s.wall else "off"}')
 
     # -- parameters ------------------------------------------------------
+    def _build(self, p: dict) -> SimSettings:
+        """The settings of a whole parameter set, sized for the simulated robot
+        (loaded once: its parameters are read-only); ParameterValueError."""
+        s = simulator_cross_check(p)
+        if self.robot0 is None:
+            self.robot0 = simulated_robot(s)
+        return for_robot(s, self.robot0)
+
     def _apply_runtime(self, s: SimSettings) -> None:
         self.core.apply(s)
 

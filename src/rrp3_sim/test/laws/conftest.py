@@ -13,15 +13,17 @@ import numpy as np
 import pytest
 
 from rrp3_controllers.laws import Measurement
+from rrp3_description import load_robot
 from rrp3_controllers.testing import defaults, robot  # noqa: F401 - fixtures
 from rrp3_controllers.trajectory import Constant
 from rrp3_sim.plant import Plant
-from rrp3_sim.settings import simulator_schema
+from rrp3_sim.settings import for_robot, simulator_schema, simulator_settings
 from rrp3_sim.wall import Wall
 
-#: The simulator's default initial state and wall (its schema, simulator_parameters.yaml).
+#: The simulator's default initial state (its schema's initial_positions, [] =
+#: the packaged robot's home, as the simulator resolves it) and wall.
 _SIM = simulator_schema().defaults()
-Q0 = np.array(_SIM['initial_positions'])
+Q0 = for_robot(simulator_settings({}), load_robot()).q0
 WALL_POINT = np.array(_SIM['wall.point'])
 WALL_NORMAL = np.array(_SIM['wall.normal'])
 
