@@ -1,0 +1,84 @@
+"""n joints over ROS (issue 22's done-when tests for joint space): the
+7-joint Panda (the packaged URDF) under joint PD + gravity, run by
+`experiment` as three processes (simulator, controller, recorder) over Fast
+DDS, reaches its target within 1e-3 rad, and its fast-mode twin writes the
+same bag, message for message, floats bit for bit (read back with the mcap
+library, as test_parity does). Also: the nodes refuse a per-joint parameter
+of the wrong length at start, naming the robot and its joints."""
+import json
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from test_parity import read_with_mcap
+
+from rrp3_sim import fast
+from rrp3_sim.processes import executable
+from rrp3_sim.scenario import load_scenario
+
+ARMS = Path(__file__).parents[1] / 'fixtures' / 'arms'
+PANDA = 'package://rrp3_description/urdf/panda.urdf'
+
+
+@pytest.mark.timeout(300)
+def test_panda_joint_pd_gravity_over_ros_reaches_its_target_and_equals_fast_mode(ros, tmp_path):
+    path = ARMS / 'panda_joint_pd_gravity.yaml'
+    sc = load_scenario(path)
+    out = tmp_path / 'ros'
+    r = subprocess.run([executable('experiment'), str(path), '--out', str(out), '--no-figures'],
+                       env=ros.env, capture_output=True, text=True, timeout=240)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    bag = read_with_mcap(out / 'bag')
+    states = bag['/joint_states']
+    steps = round(sc.duration * 1000)
+    assert len(states) == steps + 1
+    last = dict(states[-1][1])           # field -> value (floats as their hex bits)
+    assert list(last['name']) == [f'panda_joint{i}' for i in range(1, 8)]
+    position = last['position']
+    q = np.array([float.fromhex(x) for x in position])
+    assert q.shape == (7,)
+    np.testing.assert_allclose(q, sc.controller['q_desired'], atol=1e-3, rtol=0)
+    effort = dict(bag['/effort_controller/commands'][-1][1])['data']
+    assert len(effort) == 7
+    metrics = json.loads((out / 'metrics.json').read_text())
+    assert metrics['status'] == 'ok'
+    # The same scenario in fast mode: the same bag, bit for bit.
+    m = fast.run(sc, tmp_path / 'fast', figures=False)
+    assert m['status'] == 'ok'
+    ours = read_with_mcap(tmp_path / 'fast' / 'bag')
+    assert set(ours) == set(bag)
+    for topic in sorted(bag):
+        a, b = bag[topic], ours[topic]
+        assert len(a) == len(b), topic
+        diff = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), None)
+        assert diff is None, (topic, diff, a[diff], b[diff])
+    meta = [yaml.safe_load((d / 'bag' / 'metadata.yaml').read_text())
+            for d in (out, tmp_path / 'fast')]
+    counts = [{t['topic_metadata']['name']: t['message_count']
+               for t in side['rosbag2_bagfile_information']['topics_with_message_count']}
+              for side in meta]
+    assert counts[0] == counts[1]
+
+
+@pytest.mark.timeout(120)
+def test_the_nodes_refuse_a_per_joint_parameter_of_the_wrong_length_at_start(ros):
+    joints = ', '.join(f'panda_joint{i}' for i in range(1, 8))
+    for exe, params, words in (
+            ('simulator', {'robot_description_file': PANDA, 'safe_damping': [1.0],
+                           'initial_positions': [0.0, -0.15, 0.0]},
+             [f'initial_positions must have 7 values (one per joint of panda: {joints}), got 3']),
+            ('simulator', {'robot_description_file': PANDA},
+             ['safe_damping must have 7 values', "the default is the report arm's"]),
+            ('controller', {'robot_description_file': PANDA, 'kp': [1.0, 2.0],
+                            'q_desired': [0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0]},
+             [f'kp must have 7 values (one per joint of panda: {joints}) or 1 (for every '
+              'joint), got 2']),
+            ('controller', {'robot_description_file': PANDA},
+             ['q_desired must have 7 values', "the default is the report arm's"])):
+        child = ros.start(f'bad_{exe}', exe, params=params)
+        child.proc.wait(timeout=60)
+        text = child.output()
+        assert child.proc.returncode == 2, text
+        assert all(w in text for w in words), text
