@@ -174,6 +174,11 @@ def run_scenario_text(base: Scenario, overrides: dict, name: str, doc: dict | No
     """The base scenario's file (or its doc) with overrides applied to its given
     values (untouched keys keep the nodes' defaults), as YAML text."""
     doc = dict(yaml.safe_load(base.path.read_text(encoding='utf-8')) if doc is None else doc)
+    robot = doc.get('robot')
+    if isinstance(robot, dict) and isinstance(robot.get('description_file'), str):
+        f = robot['description_file']     # relative to the base scenario: made absolute, as the
+        if not f.startswith('package://') and not Path(f).is_absolute():    # run's file is elsewhere
+            doc['robot'] = {**robot, 'description_file': str((base.path.parent / f).resolve())}
     given = {s: flatten(doc.get(s) or {}) for s in SECTIONS}
     for key, value in overrides.items():
         section, param, index = _parse_key(base, key)

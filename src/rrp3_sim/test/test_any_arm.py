@@ -233,3 +233,27 @@ def test_the_launch_gives_robot_state_publisher_the_nodes_urdf(tmp_path):
     assert robot_parameters(both, 'controller') == {'robot_description_file': ''}
     with pytest.raises(LaunchArgumentError, match='robot_description_file:=/nowhere.urdf'):
         robot_urdf({'robot_description_file': '/nowhere.urdf'})
+
+
+def test_a_sweep_on_another_arm_sets_its_joints_and_finds_its_robot(tmp_path):
+    from rrp3_sim.sweep import _saturated
+    from rrp3_sim.sweepfile import load_sweep
+    p = tmp_path / 'sweep.yaml'
+    p.write_text(yaml.safe_dump({'scenario': str(ARMS / 'two_link_joint_pd_gravity.yaml'),
+                                 'grid': {'controller.kp': [30.0, 50.0],
+                                          'simulator.initial_positions.1': [0.5]}}))
+    sweep = load_sweep(p)
+    runs = sweep.runs()
+    assert len(runs) == 2
+    for run, kp in zip(runs, (30.0, 50.0)):
+        f = tmp_path / f'{run.run}.yaml'        # elsewhere than the base: its robot still found
+        f.write_text(sweep.scenario_text(run))
+        sc = load_scenario(f)
+        assert sc.controller['kp'] == [kp]              # a number for a list: every element
+        assert sc.simulator['initial_positions'] == [0.0, 0.5]    # joint 2 of the home
+        assert sc.simulator['robot_description_file'] == str((ARMS / 'two_link.yaml').resolve())
+    # The sweep's saturation check reads the simulated robot's limits (the Puma needs check_inertia).
+    puma = load_scenario(ARMS / 'puma560_joint_inverse_dynamics.yaml')
+    limit = load_robot(PUMA, check_inertia=False).effort_limit.tolist()
+    assert _saturated({'peak_effort': limit}, puma)
+    assert not _saturated({'peak_effort': [0.5 * x for x in limit]}, puma)
