@@ -16,7 +16,6 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-from rrp3_description.model import dh_constant
 from rrp3_description.urdf import FRAME0_LINK, generate_urdf
 
 from .core import quaternion
@@ -61,7 +60,7 @@ class UrdfFrames:
                            p.ee_frame: (len(p.joints) + 2, np.eye(4))}
         for i, j in enumerate(p.joints, start=1):
             self._link_pose[j.link.name] = (i + 1, np.eye(4))
-            self._link_pose[f'{j.link.name}_root'] = (i + 1, np.linalg.inv(_matrix(dh_constant(j.dh))))
+            self._link_pose[f'{j.link.name}_root'] = (i + 1, np.linalg.inv(_matrix(j.row)))     # DH or URDF
         root = ET.fromstring(self.urdf)
         self.joints = tuple((j.find('parent').get('link'), j.find('child').get('link'))
                             for j in root.findall('joint'))

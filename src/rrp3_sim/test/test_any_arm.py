@@ -257,3 +257,49 @@ def test_a_sweep_on_another_arm_sets_its_joints_and_finds_its_robot(tmp_path):
     limit = load_robot(PUMA, check_inertia=False).effort_limit.tolist()
     assert _saturated({'peak_effort': limit}, puma)
     assert not _saturated({'peak_effort': [0.5 * x for x in limit]}, puma)
+
+
+def test_the_wall_pushes_on_the_tip_of_a_2_joint_arm(tmp_path):
+    """Contact at the tip for any arm: the 2-joint arm pressed into a wall under
+    joint PD + gravity comes to rest where the PD torque balances J_Pᵀ f, with
+    f the wall's spring force at the tip's depth (an independent computation
+    from the model's forward kinematics and Jacobian)."""
+    doc = yaml.safe_load((ARMS / 'two_link_joint_pd_gravity.yaml').read_text())
+    doc['robot']['description_file'] = str((ARMS / 'two_link.yaml').resolve())
+    doc['duration'] = 3.0
+    doc['simulator']['wall'] = {'enabled': True, 'point': [0.0, 0.0, 0.1],
+                                'normal': [0.0, 0.0, 1.0], 'stiffness': 2000.0}
+    doc['controller']['q_desired'] = [-0.6, -0.8]        # behind the wall
+    p = tmp_path / 'wall.yaml'
+    p.write_text(yaml.safe_dump(doc))
+    sc = load_scenario(p)
+    run = fast.simulate(sc)
+    assert run.diverged is None
+    last = run.states[-1]
+    robot = load_robot(ARMS / 'two_link.yaml')
+    q = np.array(last.position)
+    x = robot.ee_position(q)
+    np.testing.assert_allclose(last.ee_position, x, atol=1e-12)
+    depth = 0.1 - x[2]
+    assert depth > 1e-3                                   # pressed into the wall
+    np.testing.assert_allclose(last.force, [0.0, 0.0, 2000.0 * depth], rtol=1e-3, atol=1e-6)
+    J = robot.jacobian(q)[:3]
+    residual = 50.0 * (np.array(sc.controller['q_desired']) - q) + J.T @ np.array(last.force)
+    assert np.abs(residual).max() < 1e-2 * 50.0 * np.abs(np.array(sc.controller['q_desired']) - q).max()
+
+
+def test_the_viewer_draws_any_arm_it_is_given():
+    from rrp3_sim.frames import UrdfFrames
+    from rrp3_sim.settings import viewer_settings
+    for given, n in (({'robot_description_file': PANDA}, 7),
+                     ({'robot_description_file': PUMA, 'check_inertia': False}, 6),
+                     ({'robot_description': resolve_robot_path(PANDA).read_text()}, 7)):
+        robot = viewer_settings(given)['robot']
+        frames = UrdfFrames(robot)
+        assert frames.joint_names == robot.joint_names and robot.n == n
+        moving = [t for t in frames.transforms(robot.home)]
+        assert len(moving) == len(frames.joints) >= n
+        np.testing.assert_allclose(frames.skeleton(robot.home)[-1], robot.ee_position(robot.home),
+                                   atol=1e-12)
+    with pytest.raises(ParameterValueError, match='robot_description_file: .*check_inertia=False'):
+        viewer_settings({'robot_description_file': PUMA})
