@@ -50,12 +50,15 @@ def given_value(node, p: st.Param):
     parameter_overrides), else its default. Declared dynamically typed, so
     that rclpy applies an override of any type, read, and undeclared again:
     the node then declares it with its type. ParameterValueError for a given
-    value without a type (``-p x:=[]``: rclpy types an empty list as no value)."""
+    value without a type (``-p x:=[]``: rclpy types an empty list as no value),
+    unless the parameter's default is [] (then it is that default)."""
     from rcl_interfaces.msg import ParameterDescriptor
     from rclpy.parameter import Parameter
     param = node.declare_parameter(p.name, p.default, ParameterDescriptor(dynamic_typing=True))
     node.undeclare_parameter(p.name)
     if param.type_ == Parameter.Type.NOT_SET:
+        if p.type.endswith('_array') and p.default == []:
+            return []       # [] given for a parameter whose default is [] (initial_positions)
         raise ParameterValueError(
             f'{p.name} must be of type {p.type}, got no value (ROS 2 gives an empty list [] no '
             'type' + (': [""] for none' if p.type == 'string_array' else '') + ')')

@@ -138,7 +138,8 @@ def per_joint(name: str, value, robot, minimum: float | None = None, one: bool =
     try:
         x = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError):
-        raise ParameterValueError(f'{name} must be {joints_of(robot)}, got {plain(value)!r}') from None
+        raise ParameterValueError(f'{name} must be {joints_of(robot)}, '
+                                  f'got {plain(value)!r}') from None
     n = robot.n
     if one and x.shape == (1,):
         x = np.full(n, x[0])

@@ -262,12 +262,8 @@ def empty_output_dir(out: Path, overwrite: bool, error: type = ScenarioError) ->
 
 
 def params_file(node_params: dict) -> str:
-    """A ROS 2 params file (``/**: ros__parameters:``) of dotted parameters.
-    An empty list is left out: ROS 2 cannot type ``[]`` in a params file, and
-    the parameters whose empty list means something (initial_positions: the
-    robot's home, initial_velocities: zeros) have it as their default."""
-    return st.params_file({k: x for k, x in node_params.items()
-                           if not (isinstance(x, (list, tuple)) and len(x) == 0)})
+    """A ROS 2 params file (``/**: ros__parameters:``) of dotted parameters."""
+    return st.params_file(node_params)
 
 
 def shipped_scenarios() -> list[Path]:

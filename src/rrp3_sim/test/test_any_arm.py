@@ -22,7 +22,7 @@ from rrp3_ros.validation import ParameterValueError
 from rrp3_sim import fast
 from rrp3_sim.launch_args import (LaunchArgumentError, robot_parameters, robot_urdf,
                                   urdf_parameters, viewer_parameters)
-from rrp3_sim.scenario import ScenarioError, load_scenario, params_file
+from rrp3_sim.scenario import ScenarioError, load_scenario
 from rrp3_sim.settings import for_robot, simulator_settings
 
 ARMS = Path(__file__).parent / 'fixtures' / 'arms'
@@ -196,12 +196,6 @@ def test_a_law_that_cannot_run_on_the_arm_is_refused_at_start_with_its_reason():
     _, s = cs.resolve({'controller': 'needs_six', 'robot_description_file': PANDA, 'kp': [1.0],
                        'kd': [1.0], 'q_desired': [0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0]}, laws)
     assert s['robot'].n == 7
-
-
-def test_an_empty_list_is_left_out_of_the_params_file():
-    text = params_file({'initial_positions': [], 'safe_damping': [1.0], 'rate': 1000.0})
-    p = yaml.safe_load(text)['/**']['ros__parameters']
-    assert p == {'safe_damping': [1.0], 'rate': 1000.0}
 
 
 def _params(tmp_path, sim: dict, ctl: dict = None) -> str:

@@ -82,3 +82,24 @@ def test_the_nodes_refuse_a_per_joint_parameter_of_the_wrong_length_at_start(ros
         text = child.output()
         assert child.proc.returncode == 2, text
         assert all(w in text for w in words), text
+
+
+@pytest.mark.timeout(120)
+def test_the_printed_defaults_with_an_empty_initial_positions_start_the_simulator(ros, tmp_path):
+    """`simulator --print-params` writes initial_positions: [] (the robot's
+    home); ROS 2 cannot type that empty list, and the node takes it as the
+    default it is: a params file of the defaults starts the simulator."""
+    r = subprocess.run([executable('simulator'), '--print-params'], capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert yaml.safe_load(r.stdout)['/**']['ros__parameters']['initial_positions'] == []
+    doc = yaml.safe_load(r.stdout)
+    doc['/**']['ros__parameters'].update(end_time=0.05, expected_subscribers=[''])
+    f = tmp_path / 'defaults.yaml'
+    f.write_text(yaml.safe_dump(doc))
+    assert 'initial_positions: []' in f.read_text()
+    child = ros.start('sim', 'simulator', '--params-file', str(f))
+    child.proc.wait(timeout=60)
+    text = child.output()
+    assert child.proc.returncode == 0, text
+    assert 'q0 = [0.0, -0.15, 0.0]' in text, text           # the report arm's home
