@@ -113,8 +113,7 @@ def law_settings(law_cls, robot, p: dict) -> dict:
                                   f'({robot.n} joints: {", ".join(robot.joint_names)}): {why}')
     name = TARGET[law_cls.space]
     if law_cls.space == JOINT:        # one per joint; a task-space target is a 3-D point
-        target = v.per_joint(name, p[name], robot,
-                             hint="the default is the report arm's; give the target of this arm")
+        target = v.per_joint(name, p[name], robot, report_default=True)
         check_joint_target(robot, target)
     else:
         target = v.vector(name, p[name], 3)

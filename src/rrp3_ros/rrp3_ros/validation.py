@@ -130,11 +130,12 @@ def joints_of(robot) -> str:
 
 
 def per_joint(name: str, value, robot, minimum: float | None = None, one: bool = False,
-              hint: str = '') -> np.ndarray:
+              report_default: bool = False) -> np.ndarray:
     """A per-joint parameter of ``robot``: n finite values (optionally >=
     minimum); with ``one``, a single value applies to every joint. A wrong
     length is a ParameterValueError naming the parameter, the robot, n and
-    its joint names (and ``hint``: what to give)."""
+    its joint names; with ``report_default`` (the parameter's default is the
+    report arm's 3 values), 3 values also say so and what to give."""
     try:
         x = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError):
@@ -145,6 +146,8 @@ def per_joint(name: str, value, robot, minimum: float | None = None, one: bool =
         x = np.full(n, x[0])
     if x.shape != (n,):
         either = ' or 1 (for every joint)' if one else ''
+        hint = (f" (3 values are the report arm's default: give {name} for this arm)"
+                if report_default and len(x) == 3 else '')
         raise ParameterValueError(f'{name} must have {joints_of(robot)}{either}, got {len(x)}: '
-                                  f'{x.tolist()}' + (f' ({hint})' if hint else ''))
+                                  f'{x.tolist()}{hint}')
     return vector(name, x, n, minimum=minimum)

@@ -99,12 +99,11 @@ def for_robot(s: SimSettings, robot) -> SimSettings:
     a wrong length. Already sized settings are returned as they are."""
     if s.sized:
         return s
-    hint = "the default is the report arm's; give one value per joint, or one for all"
     q0 = (np.array(robot.home, dtype=float) if len(s.q0) == 0
           else v.per_joint('initial_positions', s.q0, robot))
     qd0 = np.zeros(robot.n) if len(s.qd0) == 0 else v.per_joint('initial_velocities', s.qd0, robot)
     damping = v.per_joint('safe_damping', s.safe_damping, robot, minimum=0.0, one=True,
-                          hint=hint if len(s.safe_damping) == 3 else '')
+                          report_default=True)
     friction = (None if s.friction_viscous is None
                 else v.per_joint('friction_viscous', s.friction_viscous, robot, minimum=0.0))
     return dataclasses.replace(s, q0=q0, qd0=qd0, safe_damping=damping, friction_viscous=friction,

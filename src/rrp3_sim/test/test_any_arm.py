@@ -103,19 +103,20 @@ PANDA_CTL = {'controller': 'joint_pd_gravity', 'q_desired': [0.0, 0.0, 0.0, -1.0
      PANDA_CTL, 'simulator: initial_velocities must have 7 values'),
     ({'description_file': PANDA}, {}, PANDA_CTL,
      f"simulator: safe_damping must have 7 values \\(one per joint of panda: {PANDA_JOINTS}\\) "
-     "or 1 \\(for every joint\\), got 3: \\[2.0, 20.0, 0.5\\] \\(the default is the report "
-     "arm's; give one value per joint, or one for all\\)"),
+     "or 1 \\(for every joint\\), got 3: \\[2.0, 20.0, 0.5\\] \\(3 values are the report "
+     "arm's default: give safe_damping for this arm\\)"),
     ({'description_file': PANDA}, {'safe_damping': 1.0, 'friction_viscous': [0.1, 0.1]},
      PANDA_CTL, 'simulator: friction_viscous must have 7 values'),
     ({'description_file': PANDA}, {'safe_damping': 1.0}, {**PANDA_CTL, 'kp': [100.0, 400.0, 25.0]},
      f"controller: kp must have 7 values \\(one per joint of panda: {PANDA_JOINTS}\\) or 1 "
-     "\\(for every joint\\), got 3: \\[100.0, 400.0, 25.0\\] \\(the default is the report arm's"),
+     "\\(for every joint\\), got 3: \\[100.0, 400.0, 25.0\\] \\(3 values are the report arm's "
+     "default: give kp for this arm\\)"),
     ({'description_file': PANDA}, {'safe_damping': 1.0}, {**PANDA_CTL, 'kd': [1.0, 2.0]},
      'controller: kd must have 7 values .* or 1 \\(for every joint\\), got 2: \\[1.0, 2.0\\]$'),
     ({'description_file': PANDA}, {'safe_damping': 1.0}, {k: v for k, v in PANDA_CTL.items()
                                                           if k != 'q_desired'},
      f"controller: q_desired must have 7 values \\(one per joint of panda: {PANDA_JOINTS}\\), "
-     "got 3: \\[0.5, -0.1, 0.5\\] \\(the default is the report arm's; give the target"),
+     "got 3: \\[0.5, -0.1, 0.5\\] \\(3 values are the report arm's default: give q_desired"),
     ({'description_file': PANDA}, {'safe_damping': 1.0},
      {**PANDA_CTL, 'q_desired': [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]},
      'controller: q_desired = .* is outside the joint limits .*panda_joint4 = 0 outside '

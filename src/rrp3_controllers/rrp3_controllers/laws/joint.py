@@ -26,11 +26,8 @@ class _JointGainsLaw(ControlLaw):
             reference = Constant(np.zeros(robot.n) if q_desired is None
                                  else v.per_joint('q_desired', q_desired, robot))
         super().__init__(robot, reference)
-        hint = "the default is the report arm's; give one value per joint, or one for all"
-        self.kp = v.per_joint('kp', kp, robot, minimum=0.0, one=True,
-                              hint=hint if len(np.ravel(kp)) == 3 else '')
-        self.kd = v.per_joint('kd', kd, robot, minimum=0.0, one=True,
-                              hint=hint if len(np.ravel(kd)) == 3 else '')
+        self.kp = v.per_joint('kp', kp, robot, minimum=0.0, one=True, report_default=True)
+        self.kd = v.per_joint('kd', kd, robot, minimum=0.0, one=True, report_default=True)
         # Both laws are a few float operations per joint: they run on Python
         # floats and the robot's one-state kernels (a numpy call on a (3,)
         # array costs as much as ~20 float operations).
