@@ -51,14 +51,16 @@ def given_value(node, p: st.Param):
     that rclpy applies an override of any type, read, and undeclared again:
     the node then declares it with its type. rclpy gives an empty list
     (``-p x:=[]``, ``x: []`` in a params file) no type: for a numeric or bool
-    array it is the empty array (the schema then checks its size); for a
-    string array ParameterValueError (``[""]`` means none there)."""
+    array it is the empty array (the schema then checks its size), as it is
+    for any array whose default is []; for another string array
+    ParameterValueError (``[""]`` means none there)."""
     from rcl_interfaces.msg import ParameterDescriptor
     from rclpy.parameter import Parameter
     param = node.declare_parameter(p.name, p.default, ParameterDescriptor(dynamic_typing=True))
     node.undeclare_parameter(p.name)
     if param.type_ == Parameter.Type.NOT_SET:
-        if p.type in ('bool_array', 'int_array', 'double_array'):
+        if p.type in ('bool_array', 'int_array', 'double_array') or (
+                p.type.endswith('_array') and p.default == []):
             return []           # an empty list (a params file's `[]`): the schema checks it
         raise ParameterValueError(
             f'{p.name} must be of type {p.type}, got no value (ROS 2 gives an empty list [] no '
