@@ -74,12 +74,14 @@ def _origins(robot, q: np.ndarray) -> np.ndarray:
 
 
 def arm_frames(robot, t, q, *, reference=None, force=None, wall: Optional[WallPlane] = None,
-               frames: int = FRAMES) -> ArmFrames:
+               frames: int = FRAMES, task_axes=None) -> ArmFrames:
     """The data of `frames` frames evenly spaced over the run (the first at the first state).
 
     t (N,), q (N, n): the joint states. reference: (t_ref, values, space) with
-    space 'joint' (values (M, n), joint positions) or 'task' (values (M, 3),
-    end-effector positions), or None. force: (t_f, f (M, 3)) or None."""
+    space 'joint' (values (M, n), joint positions) or 'task' (values (M, k),
+    end-effector positions on ``task_axes``, a `spaces.TaskAxes`, default
+    x, y, z; an axis the task leaves free is drawn at the measured
+    end-effector's), or None. force: (t_f, f (M, 3)) or None."""
     t = np.asarray(t, dtype=float)
     q = np.asarray(q, dtype=float)
     if len(t) == 0 or q.shape != (len(t), robot.n):
@@ -99,7 +101,10 @@ def arm_frames(robot, t, q, *, reference=None, force=None, wall: Optional[WallPl
             ref = ref_chain[:, -1]
             target = _origins(robot, values[-1])[0, -1]
         elif space == 'task':
-            ref, target = values[at, :3], values[-1, :3]
+            from .spaces import task_axes as axes_of
+            axes = task_axes or axes_of(None, values.shape[1])
+            ee = _origins(robot, q[idx])[:, -1]
+            ref, target = axes.point(values[at], ee), axes.point(values[-1], ee[-1])[0]
         else:
             raise ValueError(f"arm_frames: reference space must be 'joint' or 'task', got {space!r}")
     f = None
@@ -296,7 +301,7 @@ def write_gif(path: Path, a: ArmFrames, title: str = '', fps: float = FPS, dpi: 
 
 
 def animate(path: Path, title: str, robot, t, q, *, reference=None, force=None,
-            wall: Optional[WallPlane] = None, frames: int = FRAMES) -> Path:
+            wall: Optional[WallPlane] = None, frames: int = FRAMES, task_axes=None) -> Path:
     """`arm_frames` of a run, written by `write_gif` to path."""
     return write_gif(path, arm_frames(robot, t, q, reference=reference, force=force, wall=wall,
-                                      frames=frames), title)
+                                      frames=frames, task_axes=task_axes), title)

@@ -14,6 +14,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from rrp3_ros.validation import ParameterValueError
+
 from ..bag import BagError, find_bag
 from ..scenario import ScenarioError
 
@@ -30,6 +32,10 @@ def parser() -> argparse.ArgumentParser:
                          'figures and animation on one page')
     ap.add_argument('--no-figures', action='store_true',
                     help='metrics.json only: no images at all (no PNGs, no animation)')
+    ap.add_argument('--robot', metavar='FILE',
+                    help='a bag without a scenario: the robot it ran (robot YAML, .urdf or '
+                         'package:// URI; default: the packaged arm)')
+    ap.add_argument('--tip-link', default='', help='with --robot FILE.urdf: the chain\'s tip link')
     return ap
 
 
@@ -45,11 +51,15 @@ def main(argv=None) -> int:
         else:
             import json
             where = bag.parent / f'{bag.name}_analysis'
+            robot = None
+            if args.robot:
+                from rrp3_ros.validation import robot_model
+                robot = robot_model(args.robot, 0.0, '', args.tip_link)
             m = analyze_bag(bag, None if args.no_figures else where / 'figures',
-                            animation=args.animation)
+                            animation=args.animation, robot=robot)
             where.mkdir(parents=True, exist_ok=True)
             (where / 'metrics.json').write_text(json.dumps(m, indent=2))
-    except (BagError, ScenarioError) as e:
+    except (BagError, ScenarioError, ParameterValueError) as e:
         print(f'analyze: error: {e}', file=sys.stderr)
         return 2
     print('\n'.join(summary_lines(m)))

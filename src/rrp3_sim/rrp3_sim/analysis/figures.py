@@ -1,4 +1,8 @@
-"""PNG figures of a run, like the report's: joints, errors, efforts, forces."""
+"""PNG figures of a run, like the report's: joints, errors, efforts, forces.
+
+Any number of joints and task components: the labels come from the caller
+(spaces.py: the robot's joint names and units, the law's task axes); the
+defaults are the report arm's."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -45,13 +49,13 @@ def _panels(path: Path, title: str, t, y, ylabels, label: str, ref=None,
     return path
 
 
-def joints(path: Path, title: str, t, q, ref=None) -> Path:
-    """q(t); ref: optional (t_ref, q_ref) of the reference."""
-    return _panels(path, f'{title}: joint positions', t, q, JOINT_LABELS, 'measured', ref)
+def joints(path: Path, title: str, t, q, ref=None, labels=JOINT_LABELS) -> Path:
+    """q(t); ref: optional (t_ref, q_ref) of the reference; labels: one per joint."""
+    return _panels(path, f'{title}: joint positions', t, q, labels, 'measured', ref)
 
 
-def efforts(path: Path, title: str, t, u, limits) -> Path:
-    return _panels(path, f'{title}: applied joint efforts', t, u, EFFORT_LABELS, 'applied',
+def efforts(path: Path, title: str, t, u, limits, labels=EFFORT_LABELS) -> Path:
+    return _panels(path, f'{title}: applied joint efforts', t, u, labels, 'applied',
                    limits=limits)
 
 
@@ -61,22 +65,28 @@ def forces(path: Path, title: str, t, f, t_d=None, f_d=None) -> Path:
                    None if f_d is None else (t_d, f_d), 'desired')
 
 
-def task(path: Path, title: str, t, x, x_ref=None) -> Path:
+def task(path: Path, title: str, t, x, x_ref=None, labels=None) -> Path:
+    """The task-space state x (N, k); labels: one per component (default x, y, z [m])."""
     return _panels(path, f'{title}: end-effector position (base frame)', t, x,
-                   [f'{a} [m]' for a in AXES], 'measured', None if x_ref is None else (t, x_ref))
+                   labels or [f'{a} [m]' for a in AXES], 'measured',
+                   None if x_ref is None else (t, x_ref))
 
 
-def errors(path: Path, title: str, t, e, task: bool) -> Path:
+def errors(path: Path, title: str, t, e, task: bool, labels=None, unit: str = '') -> Path:
+    """e (N, k) in one panel; labels: one per component (default: the report arm's);
+    unit: the y axis's (default m for a task, 'rad or m' for joints)."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(8, 3.6), constrained_layout=True)
-    labels = [f'e_{a} [m]' for a in AXES] if task else ['e_q1 [rad]', 'e_q2 [m]', 'e_q3 [rad]']
+    if labels is None:
+        labels = [f'e_{a} [m]' for a in AXES] if task else ['e_q1 [rad]', 'e_q2 [m]', 'e_q3 [rad]']
+    labels = list(labels)[:e.shape[1]]
     labels += [f'e_{i + 1}' for i in range(len(labels), e.shape[1])]
     for i in range(e.shape[1]):
         ax.plot(t, e[:, i], label=labels[i])
     ax.axhline(0.0, color='k', lw=0.5)
     ax.set_title(f'{title}: {"task-space" if task else "joint"} error (reference - measured)')
     ax.set_xlabel('time [s]')
-    ax.set_ylabel('error [m]' if task else 'error [rad or m]')
+    ax.set_ylabel(f'error [{unit or ("m" if task else "rad or m")}]')
     ax.grid(True, alpha=0.3)
     ax.legend(loc='best', fontsize=8)
     fig.savefig(path, dpi=90)

@@ -9,8 +9,8 @@ import numpy as np
 
 from rrp3_description import load_robot
 
-from ..bag import SUITE_TOPICS, find_bag, read_bag
-from . import figures, metrics
+from ..bag import SUITE_TOPICS, BagError, find_bag, read_bag
+from . import figures, metrics, spaces
 from .sections import ANIMATION
 from .series import Series, controller_state, joint_states, wrench
 
@@ -44,15 +44,17 @@ def _true_change(plant, initial):
 
 
 def analyze_bag(bag_path: Path, fig_dir: Optional[Path], scenario=None,
-                animation: bool = True) -> dict:
+                animation: bool = True, robot=None) -> dict:
     """Metrics of a bag (and its figures in fig_dir). BagError if it can't be read.
 
     Only the suite's topics are read: a bag from `ros2 bag record -a` may hold
-    others (/rosout, /parameter_events, ...)."""
+    others (/rosout, /parameter_events, ...). robot: the plant's model (default:
+    the scenario's simulator's, else the packaged arm)."""
     bag = read_bag(bag_path, SUITE_TOPICS)
     return analyze_series(joint_states(bag), controller_state(bag), wrench(bag),
                           {k: len(v) for k, v in bag.topics.items()}, fig_dir, scenario,
-                          bag=str(bag.path), title=bag.path.name, animation=animation)
+                          bag=str(bag.path), title=bag.path.name, animation=animation,
+                          robot=robot)
 
 
 def _animate(path: Path, title: str, robot, js: Series, cs: Optional[Series],
@@ -64,17 +66,31 @@ def _animate(path: Path, title: str, robot, js: Series, cs: Optional[Series],
         ref = (cs.t, cs['reference'], 'task' if cs['space'] == 1 else 'joint')
     return anim.animate(path, title, robot, js.t, js['q'], reference=ref,
                         force=None if w is None else (w.t, w['force']),
-                        wall=anim.wall_of(scenario))
+                        wall=anim.wall_of(scenario), task_axes=_task_axes(scenario, cs))
+
+
+def _task_axes(scenario, cs: Optional[Series]) -> Optional[spaces.TaskAxes]:
+    """The components of the run's task-space state (None: a joint-space law or no state)."""
+    if cs is None or cs['space'] != 1:
+        return None
+    return spaces.task_axes(None if scenario is None else scenario.controller,
+                            cs['measurement'].shape[1])
 
 
 def analyze_series(js: Series, cs: Optional[Series], w: Optional[Series], messages: dict,
                    fig_dir: Optional[Path], scenario=None, bag: Optional[str] = None,
-                   title: str = '', animation: bool = True) -> dict:
+                   title: str = '', animation: bool = True, robot=None) -> dict:
     """Metrics of a run's series (those of its bag: series.py), and its figures
     in fig_dir (None: no figures, no animation): the PNG plots and, unless
     ``animation`` is false, the arm in motion (``arm.gif``, listed first).
-    ``messages``: the count per topic."""
-    robot = _plant_model(scenario)
+    ``messages``: the count per topic. Any arm: joint names, units and the
+    number of joints come from ``robot`` (default: the scenario's simulator's
+    robot, else the packaged arm), task components from the law's task axes."""
+    if robot is None:
+        robot = _plant_model(scenario)
+    if js['q'].shape[1] != robot.n:
+        raise BagError(f'{bag or title}: /joint_states has {js["q"].shape[1]} joints, the robot '
+                       f'{robot.params.name} {robot.n}; give the run\'s robot (analyze --robot)')
     if scenario is not None:
         title = scenario.name
     elif cs is not None:
@@ -90,10 +106,15 @@ def analyze_series(js: Series, cs: Optional[Series], w: Optional[Series], messag
         fig_dir.mkdir(parents=True, exist_ok=True)
         plot = lambda fn, name, *args: fn(fig_dir / name, title, *args)  # noqa: E731
     joint_ref = cs if cs is not None and cs['space'] == 0 else None
+    out['joints'] = {'names': list(robot.joint_names),
+                     'position_units': list(spaces.joint_units(robot)),
+                     'effort_units': list(spaces.effort_units(robot))}
     figs = [plot(_animate, ANIMATION, robot, js, cs, w, scenario) if animation else None,
             plot(figures.joints, 'joints.png', js.t, js['q'],
-                 None if joint_ref is None else (joint_ref.t, joint_ref['reference'])),
-            plot(figures.efforts, 'efforts.png', js.t, js['effort'], robot.effort_limit)]
+                 None if joint_ref is None else (joint_ref.t, joint_ref['reference']),
+                 spaces.joint_labels(robot)),
+            plot(figures.efforts, 'efforts.png', js.t, js['effort'], robot.effort_limit,
+                 spaces.effort_labels(robot))]
     energy = robot.kinetic_energy(js['q'], js['qd']) + robot.potential_energy(js['q'])
     out['energy_J'] = {'initial': float(energy[0]), 'final': float(energy[-1]),
                        'min': float(np.min(energy)), 'max': float(np.max(energy))}
@@ -101,19 +122,26 @@ def analyze_series(js: Series, cs: Optional[Series], w: Optional[Series], messag
     if cs is not None:
         task = cs['space'] == 1
         e = cs['error']
+        axes = _task_axes(scenario, cs)
+        units = axes.units() if task else spaces.joint_units(robot)
+        labels = (axes.labels('e_') if task else spaces.joint_error_labels(robot))
         out['controller'] = cs['controller']
         out['space'] = 'task' if task else 'joint'
+        if task:
+            out['task_axes'] = ''.join(spaces.AXES[a] for a in axes.axes)
         out['error'] = {
-            'unit': 'm' if task else 'rad or m',
+            'unit': spaces.common_unit(units),
             'final_norm': metrics.final_error(e),
             'final': e[-1],
             'rms_norm': metrics.rms_error(e),
             'settling_time_s': metrics.settling_time(cs.t, e),
             'overshoot_percent': metrics.overshoot_percent(cs['measurement']),
         }
-        figs.append(plot(figures.errors, 'error.png', cs.t, e, task))
+        figs.append(plot(figures.errors, 'error.png', cs.t, e, task, labels,
+                         spaces.common_unit(units)))
         if task:
-            figs.append(plot(figures.task, 'task.png', cs.t, cs['measurement'], cs['reference']))
+            figs.append(plot(figures.task, 'task.png', cs.t, cs['measurement'], cs['reference'],
+                             axes.labels()))
         if cs['force_valid'].any():
             fd = cs['force_desired'][cs['force_valid']]
             fm = cs['force_measured'][cs['force_valid']]
@@ -140,15 +168,15 @@ def analyze_series(js: Series, cs: Optional[Series], w: Optional[Series], messag
 
 
 def analyze_run(out_dir: Path, scenario=None, figures: bool = True,
-                animation: bool = True) -> dict:
+                animation: bool = True, robot=None) -> dict:
     """Analyse an experiment directory; writes metrics.json and (figures) figures/,
-    with the animation unless ``animation`` is false."""
+    with the animation unless ``animation`` is false (robot: as analyze_series)."""
     out_dir = Path(out_dir)
     if scenario is None and (out_dir / 'scenario.yaml').exists():
         from ..scenario import load_scenario
         scenario = load_scenario(out_dir / 'scenario.yaml')
     m = analyze_bag(find_bag(out_dir), out_dir / 'figures' if figures else None, scenario,
-                    animation)
+                    animation, robot)
     if scenario is not None:
         m = {'scenario': scenario.name, 'description': scenario.description, **m}
     (out_dir / 'metrics.json').write_text(json.dumps(m, indent=2))

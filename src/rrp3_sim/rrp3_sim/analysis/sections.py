@@ -45,7 +45,8 @@ def metrics_table(m: dict) -> doc.Table:
     if 'force' in m:
         rows += [(f'force {key.replace("_", " ")} [N]', fmt(val, 3))
                  for key, val in m['force'].items()]
-    rows += [('peak effort per joint [N m, N, N m]', fmt(m['peak_effort'], 3)),
+    units = m.get('joints', {}).get('effort_units', ('N m', 'N', 'N m'))
+    rows += [(f'peak effort per joint [{", ".join(units)}]', fmt(m['peak_effort'], 3)),
              ('energy K + U, initial → final [J]',
               f'{fmt(m["energy_J"]["initial"])} → {fmt(m["energy_J"]["final"])}')]
     return doc.table(('metric', 'value'), rows)

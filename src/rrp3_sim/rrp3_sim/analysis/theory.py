@@ -9,6 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .spaces import joint_units, task_axes, unit_list
+
 
 @dataclass
 class Prediction:
@@ -97,6 +99,23 @@ def _models(scenario):
     return robot_of(c, c['payload_mass']), robot_of(s, s['payload_mass'])
 
 
+def _position_axes(c: dict) -> tuple:
+    """The base-frame axes a task-space law controls (its task_axes; default x, y, z)."""
+    return task_axes(c, 3).axes
+
+
+def _axes_name(axes) -> str:
+    return ', '.join('xyz'[a] for a in axes)
+
+
+def _final_position(axes):
+    """The last measured end-effector position on the task's axes (a 6-D task's first
+    components), None without a controller state."""
+    def measure(m, cs, w):
+        return None if cs is None else cs['measurement'][-1][:len(axes)]
+    return measure
+
+
 def _final_error(m, cs, w):
     return None if cs is None else cs['error'][-1]
 
@@ -121,21 +140,71 @@ def _period(m, cs, w):
     return damped_period(cs.t, cs['measurement'][:, k], cs['reference'][-1, k])
 
 
+def error_dynamics(t, e0, kp, kd) -> np.ndarray:
+    """e(t) (N, n) of e'' + K_D e' + K_P e = 0 per joint from e(0) = e0, e'(0) = 0 (the
+    error of inverse dynamics control on the exact model after a step of the set-point
+    from rest): the roots of s^2 + kd s + kp, any damping."""
+    t = np.asarray(t, dtype=float)[:, None]
+    e0, kp, kd = (np.broadcast_to(np.asarray(x, dtype=float), np.shape(e0)) for x in (e0, kp, kd))
+    a = kd / 2.0
+    disc = a * a - kp
+    w = np.sqrt(np.abs(disc))
+    small = w < 1e-9 * np.maximum(a, 1.0)
+    ws = np.where(small, 1.0, w)
+    under = (np.cos(ws * t) + a / ws * np.sin(ws * t))          # a^2 < kp
+    over = (np.cosh(ws * t) + a / ws * np.sinh(ws * t))         # a^2 > kp
+    critical = 1.0 + a * t
+    shape = np.where(small, critical, np.where(disc < 0, under, over))
+    return e0 * np.exp(-a * t) * shape
+
+
+def _error_dynamics_step(p: Prediction, scenario, robot) -> None:
+    """Settling time and overshoot of a set-point step under joint inverse dynamics
+    (exact model, arm at rest): e'' + K_D e' + K_P e = 0 (Siciliano sec. 8.5.2), sampled
+    at the simulator's rate and measured with the run's own metrics."""
+    from .metrics import overshoot_percent, settling_time
+    c, s = scenario.controller, scenario.simulator
+    q0 = np.asarray(s.get('initial_positions') or robot.home, dtype=float)
+    q_d = np.asarray(c['q_desired'], dtype=float)
+    t = np.arange(0.0, scenario.duration, 1.0 / float(s.get('rate', 1000.0)))
+    e = error_dynamics(t, q_d - q0, c['kp'], c['kd'])
+    k = int(np.argmax(np.abs(q_d - q0)))
+    p.rows.append(("error dynamics e'' + K_D e' + K_P e = 0: settling time (2 %) [s]",
+                   settling_time(t, e), _settling, 0.05))
+    overshoot = overshoot_percent(q_d - e)[k] / 100.0
+    if overshoot > 1e-3:                     # underdamped: a number to compare
+        p.rows.append(("error dynamics: overshoot of the joint that moves most (fraction)",
+                       overshoot, _overshoot_joint(k), 0.05))
+
+
+def _settling(m, cs, w):
+    return None if cs is None else m['error']['settling_time_s']
+
+
+def _overshoot_joint(k: int):
+    def measure(m, cs, w):
+        return None if cs is None else m['error']['overshoot_percent'][k] / 100.0
+    return measure
+
+
 def predict(scenario, robot) -> Prediction | None:
     """The prediction for the scenario's law, or None where theory gives none here."""
     law = scenario.law
     c = scenario.controller
     p = Prediction()
     mismatch = law in ('joint_inverse_dynamics', 'adaptive') and _mismatch(scenario)
+    units = unit_list(joint_units(robot))
     if law == 'joint_inverse_dynamics' and mismatch:
         e = inverse_dynamics_steady_error(*_models(scenario), c['q_desired'], c['kp'])
         p.rows.append(('steady error on a wrong model e = K_P^-1 Bhat^-1 (g - ghat) at q_d - e '
-                       '[rad, m, rad]', e, _final_error, 0.05))
+                       f'{units}', e, _final_error, 0.05))
         return p
     if law in ('joint_pd_gravity', 'joint_inverse_dynamics', 'adaptive'):
         what = ' (adaptive, on a wrong model)' if law == 'adaptive' and mismatch else ''
-        p.rows.append((f'steady joint position [rad, m, rad] = q_desired{what}', c['q_desired'],
+        p.rows.append((f'steady joint position {units} = q_desired{what}', c['q_desired'],
                        _final_measurement, 1e-3))
+        if law == 'joint_inverse_dynamics' and not c.get('trajectory_duration'):
+            _error_dynamics_step(p, scenario, robot)
         return p
     if law == 'impedance' and not scenario.simulator.get('wall.enabled'):
         md, kd, kp = (float(np.asarray(c[k], dtype=float)[0]) for k in ('md', 'kd', 'kp'))
@@ -148,6 +217,11 @@ def predict(scenario, robot) -> Prediction | None:
     if law in ('operational_pd_gravity', 'operational_inverse_dynamics'):
         from rrp3_description import UnreachableError
         x_d = np.asarray(c['x_desired'], dtype=float)
+        axes = _position_axes(c)
+        if axes != (0, 1, 2):            # a task on some axes (a planar arm's x, z)
+            p.rows.append((f'steady end-effector position on {_axes_name(axes)} [m] = x_desired',
+                           x_d[list(axes)], _final_position(axes), 1e-3))
+            return p
         try:
             robot.ik(x_d)
         except UnreachableError:
@@ -161,12 +235,29 @@ def predict(scenario, robot) -> Prediction | None:
                            [x_d[0], x_d[1], z_top], _final_measurement, 0.05))
             return p
         p.rows.append(('steady end-effector position [m] = x_desired', x_d,
-                       _final_measurement, 1e-3))
+                       _final_position(axes), 1e-3))
         return p
     if not scenario.simulator.get('wall.enabled'):
         return None
     x_r, n, k = _wall(scenario.simulator)
     if law in ('compliance', 'impedance', 'admittance'):
+        axes = _position_axes(c)
+        if axes != (0, 1, 2):
+            # A task on some axes (a planar arm's x, z): the springs in series in that
+            # plane; the wall's normal must lie in it (else no prediction).
+            sel = list(axes)
+            if abs(np.linalg.norm(n[sel]) - 1.0) > 1e-9:
+                return None
+            gains = np.asarray(c['kp'], dtype=float)
+            gains = gains[sel] if len(gains) == 3 else np.broadcast_to(gains, (len(sel),))
+            x_e, f_e = compliance_equilibrium(np.diag(gains), np.asarray(c['x_desired'])[sel],
+                                              x_r[sel], n[sel], k)
+            f3 = np.zeros(3)
+            f3[sel] = f_e
+            p.rows.append((f'equilibrium on {_axes_name(axes)} x_e = (K_P + K n n^T)^-1 '
+                           '(K_P x_d + K n n^T x_r) [m]', x_e, _final_measurement, 0.01))
+            p.rows.append(('contact force K n n^T (x_r - x_e) [N]', f3, _steady_force, 0.01))
+            return p
         kp = np.diag(np.asarray(c['kp'], dtype=float))
         if law == 'compliance' and c['compliance_mode'] == 'active':
             r_d = np.asarray(c['orientation_desired'], dtype=float).reshape(3, 3)
