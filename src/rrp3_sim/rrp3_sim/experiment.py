@@ -52,7 +52,7 @@ from .fast import FastRunError
 from .processes import ProcessGroup, executable, isolated_env
 from .bag import STORAGES
 from .scenario import (Scenario, ScenarioError, empty_output_dir, find_scenario, load_scenario,
-                       params_file, scenario_name, shipped_scenarios)
+                       other_arm_scenarios, params_file, scenario_name, shipped_scenarios)
 
 CONNECT_TIMEOUT_S = 60.0
 #: Where the simulator writes how its run ended (its status_file parameter).
@@ -299,7 +299,8 @@ def main(argv=None) -> int:
     ap = parser()
     args = ap.parse_args(argv)
     if args.list:
-        rows = [(scenario_name(p), p.stem, str(p)) for p in shipped_scenarios()]
+        rows = [(scenario_name(p), p.stem, str(p))
+                for p in shipped_scenarios() + other_arm_scenarios()]
         w = [max(len(r[i]) for r in rows + [('NAME', 'STEM', '')]) for i in range(2)]
         for r in [('NAME', 'STEM', 'FILE')] + rows:
             print(f'{r[0]:<{w[0]}}  {r[1]:<{w[1]}}  {r[2]}')

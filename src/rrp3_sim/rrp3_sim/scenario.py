@@ -207,6 +207,17 @@ def shipped_scenarios() -> list[Path]:
     return sorted(d.glob('*.yaml'))
 
 
+#: The subdirectory of config/scenarios holding the scenarios of the other shipped
+#: arms (the planar 2R, the Panda): found by name, run by the demo's "Other arms".
+OTHER_ARMS = 'other_arms'
+
+
+def other_arm_scenarios() -> list[Path]:
+    """The scenario files of the other shipped arms (config/scenarios/other_arms/)."""
+    from rrp3_description.resources import share_file
+    return sorted((share_file('rrp3_sim', 'config', 'scenarios') / OTHER_ARMS).glob('*.yaml'))
+
+
 def scenario_name(path: Path) -> str:
     """A scenario file's `name:` (its stem when it has none or cannot be read)."""
     try:
@@ -224,7 +235,7 @@ def find_scenario(arg: str, base_dir: Optional[Path] = None) -> Path:
     for path in (Path(arg), *(() if base_dir is None else (Path(base_dir) / arg,))):
         if path.is_file():
             return path
-    shipped = shipped_scenarios()
+    shipped = shipped_scenarios() + other_arm_scenarios()
     for p in shipped:
         if arg in (p.stem, scenario_name(p)):
             return p
