@@ -6,7 +6,9 @@ runs/<timestamp>/report.md and report.html (one report model, analysis/document.
 rendered twice): the model section (DH table, the report's K, U and tau beside
 ours from the three dynamics methods) and one section per scheme with the arm
 in motion (figures/arm.gif, drawn from the run's bag), its figures, its metrics,
-and theory's prediction beside the measurement.
+and theory's prediction beside the measurement; then "Other arms": the
+scenarios of the other shipped arms (config/scenarios/other_arms/, the planar
+2R and the Panda) in fast mode, theory beside measurement (analysis/other_arms.py).
 """
 from __future__ import annotations
 
@@ -17,9 +19,10 @@ from datetime import datetime
 from pathlib import Path
 
 from .analysis import document as doc
+from .analysis import other_arms
 from .analysis.sections import fmt, run_section, write
 from .experiment import ExperimentError, run
-from .scenario import ScenarioError, load_scenario, shipped_scenarios
+from .scenario import ScenarioError, load_scenario, other_arm_scenarios, shipped_scenarios
 
 
 #: Scenarios whose description starts so form the report's second part.
@@ -80,6 +83,25 @@ def scheme_section(k: int, scenario, out: Path, run_dir: Path, result: dict) -> 
                        result['metrics'], f'{rel}/figures', scenario.name)
 
 
+def other_arm_runs(paths, out: Path, failures: list) -> list:
+    """Each other-arm scenario in fast mode into out/other_arms/<name>; their ArmRuns
+    (a scenario that fails to load or run: a failed one, its reason also in failures)."""
+    from .fast import FastRunError, run as fast_run
+    runs = []
+    for i, path in enumerate(paths, start=1):
+        run_dir = out / 'other_arms' / path.stem
+        try:
+            scenario = load_scenario(path)
+            print(f'[demo] other arms ({i}/{len(paths)}) {scenario.name}', flush=True)
+            fast_run(scenario, run_dir, overwrite=True)
+            runs.append(other_arms.read_run(run_dir, scenario.name))
+        except (ScenarioError, FastRunError, ValueError) as e:
+            failures.append(f'{path.name}: {e}')
+            robot_file, tip = other_arms.scenario_robot(path)
+            runs.append(other_arms.failed_run(path.stem, run_dir, robot_file, str(e), tip))
+    return runs
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog='rrp3-demo', description=__doc__.split('\n\n')[0])
     ap.add_argument('--out', type=Path, help='output directory (default runs/<timestamp>)')
@@ -95,9 +117,10 @@ def main(argv=None) -> int:
         'Every scheme ran as separate ROS 2 processes (simulator, controller, recorder) '
         'over Fast DDS in lockstep, recorded as a rosbag2 (MCAP) bag and analysed from it.')]
     report += model_section(robot)
-    paths = shipped_scenarios()
+    paths, others = shipped_scenarios(), other_arm_scenarios()
     if args.only:
         paths = [p for p in paths if load_scenario(p).name in args.only]
+        others = [p for p in others if p.stem in args.only]
     failures = []
     beyond = False
     for k, path in enumerate(paths, start=2):
@@ -113,7 +136,10 @@ def main(argv=None) -> int:
         except (ScenarioError, ExperimentError) as e:
             failures.append(f'{path.name}: {e}')
             report += [doc.Heading(2, f'{k}. {path.stem}: FAILED'), doc.Code(str(e))]
-    report += [doc.Rule(), doc.Paragraph(f'{len(paths)} scenarios in '
+    if others:
+        report += other_arms.section(other_arm_runs(others, out, failures), out,
+                                     len(paths) + 2)
+    report += [doc.Rule(), doc.Paragraph(f'{len(paths) + len(others)} scenarios in '
                                          f'{time.monotonic() - t0:.0f} s wall.')]
     write(report, out / 'report.md', out / 'report.html', TITLE)
     print(f'[demo] report: {(out / "report.md").resolve()} and report.html beside it')

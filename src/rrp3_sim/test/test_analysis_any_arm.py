@@ -133,7 +133,7 @@ def test_planar_arm_passive_compliance_on_two_task_axes(tmp_path):
                     'kp': kp.tolist(), 'kd': kd.tolist()})
     m = analyze_run(tmp_path, sc)
     assert m['joints'] == {'names': ['joint1', 'joint2'], 'position_units': ['rad', 'rad'],
-                           'effort_units': ['N m', 'N m']}
+                           'effort_units': ['N m', 'N m'], 'effort_limits': [2500.0, 1000.0]}
     assert m['space'] == 'task' and m['task_axes'] == 'xz' and m['error']['unit'] == 'm'
     assert len(m['error']['final']) == 2 and len(m['peak_effort']) == 2
     x_e = (kp[0] * x_d[0] + K * x_r) / (kp[0] + K)            # along the normal (x)
@@ -215,3 +215,59 @@ def test_a_bag_of_another_arm_needs_its_robot(tmp_path):
         analyze_bag(tmp_path / 'bag', None)
     assert cli.main([str(tmp_path / 'bag'), '--no-figures', '--robot', PLANAR]) == 0
     assert cli.main([str(tmp_path / 'bag'), '--no-figures', '--robot', 'nowhere.yaml']) == 2
+
+
+def test_the_other_arms_section_from_run_directories(tmp_path):
+    """Run directories as the demo leaves them (metrics.json, scenario.yaml with its
+    robot:, bag, figures): the section's summary puts each theory row beside the
+    measurement with the arm and the law, one subsection per arm, each run's figures
+    by paths relative to the report; a failed run shows its reason."""
+    import yaml
+
+    from rrp3_sim.analysis import document as doc
+    from rrp3_sim.analysis import other_arms
+    out = tmp_path / 'report'
+    runs = []
+    robot = load_robot(PLANAR)
+    q0 = np.array(robot.home)
+    q_d = q0 + [0.3, -0.3]
+    for name, kp, kd in (('planar2r_joint_inverse_dynamics', 25.0, 6.0),
+                         ('planar2r_joint_inverse_dynamics_soft', 16.0, 4.8)):
+        run_dir = out / 'other_arms' / name
+
+        def law(q, qd):
+            return robot.inverse_dynamics(q, qd, kp * (q_d - q) - kd * qd), q_d, q
+        rows, _ = _run(robot, q0, law, 2500)
+        _write_bag(run_dir / 'bag', robot, 'joint_inverse_dynamics', 0, rows)
+        (run_dir / 'scenario.yaml').write_text(yaml.safe_dump(
+            {'name': name, 'robot': {'description_file': PLANAR}}))
+        sc = _scenario(tmp_path, PLANAR, '', 'joint_inverse_dynamics', 2.5,
+                       {'initial_positions': q0.tolist()},
+                       {'q_desired': q_d.tolist(), 'kp': [kp, kp], 'kd': [kd, kd],
+                        'trajectory_duration': 0.0})
+        analyze_run(run_dir, dataclasses.replace(sc, name=name), animation=False)
+        runs.append(other_arms.read_run(run_dir))
+    runs.append(other_arms.failed_run('panda_joint_pd_gravity', out / 'other_arms' / 'x',
+                                      PANDA, 'controller: a reason'))
+    blocks = other_arms.section(runs, out, 18)
+    assert blocks[0] == doc.Heading(1, 'Other arms')
+    summary = blocks[2]
+    assert len(summary.rows) == 3 + 3 + 1           # three theory rows per run, the failure
+    first = runs[0].metrics['theory']
+    for t, row in zip(first, summary.rows):
+        assert row[:3] == ('`planar2r_joint_inverse_dynamics`', 'planar2r.yaml',
+                           '`joint_inverse_dynamics`')
+        assert row[3:7] == (t['quantity'], sections.fmt(t['predicted']),
+                            sections.fmt(t['measured']), t['agreement'])
+        assert row[9] == sections.fmt(max(np.array(runs[0].metrics['peak_effort'])
+                                          / robot.effort_limit), 3)
+    assert summary.rows[-1][0] == '`panda_joint_pd_gravity`' and 'controller: a reason' in \
+        summary.rows[-1][3]
+    headings = [b.text for b in blocks if isinstance(b, doc.Heading)]
+    assert '18.1 planar2r.yaml' in headings and '18.2 panda.urdf' in headings
+    md = doc.markdown(blocks)
+    assert '`joint1` [rad], `joint2` [rad]' in md
+    images = [i for b in blocks if isinstance(b, doc.Images) for i in b.images]
+    assert len(images) == 2 * 3 and all((out / i.src).is_file() for i in images)
+    assert 'OUTSIDE' not in md and '(within tolerance)' in md
+    assert '<table>' in doc.html(blocks, 'x')

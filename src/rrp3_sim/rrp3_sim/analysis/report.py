@@ -108,7 +108,8 @@ def analyze_series(js: Series, cs: Optional[Series], w: Optional[Series], messag
     joint_ref = cs if cs is not None and cs['space'] == 0 else None
     out['joints'] = {'names': list(robot.joint_names),
                      'position_units': list(spaces.joint_units(robot)),
-                     'effort_units': list(spaces.effort_units(robot))}
+                     'effort_units': list(spaces.effort_units(robot)),
+                     'effort_limits': [float(x) for x in robot.effort_limit]}
     figs = [plot(_animate, ANIMATION, robot, js, cs, w, scenario) if animation else None,
             plot(figures.joints, 'joints.png', js.t, js['q'],
                  None if joint_ref is None else (joint_ref.t, joint_ref['reference']),
