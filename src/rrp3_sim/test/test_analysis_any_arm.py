@@ -271,3 +271,23 @@ def test_the_other_arms_section_from_run_directories(tmp_path):
     assert len(images) == 2 * 3 and all((out / i.src).is_file() for i in images)
     assert 'OUTSIDE' not in md and '(within tolerance)' in md
     assert '<table>' in doc.html(blocks, 'x')
+
+
+@pytest.mark.parametrize('kp, kd', [(25.0, 6.0), (25.0, 10.0), (25.0, 16.0)])
+def test_error_dynamics_closed_form_matches_an_integration(kp, kd):
+    """e'' + kd e' + kp e = 0 from (e0, 0): under-, critically and over-damped."""
+    from rrp3_sim.analysis.theory import error_dynamics
+    t = np.arange(0.0, 2.0, 1e-3)
+    e0 = np.array([0.3, -0.2])
+    closed = error_dynamics(t, e0, kp, kd)
+    x, v, out = e0.copy(), np.zeros(2), []
+    f = lambda x, v: (v, -kd * v - kp * x)       # noqa: E731
+    for _ in t:
+        out.append(x.copy())
+        k1 = f(x, v)
+        k2 = f(x + 5e-4 * k1[0], v + 5e-4 * k1[1])
+        k3 = f(x + 5e-4 * k2[0], v + 5e-4 * k2[1])
+        k4 = f(x + 1e-3 * k3[0], v + 1e-3 * k3[1])
+        x = x + 1e-3 / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        v = v + 1e-3 / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+    np.testing.assert_allclose(closed, np.array(out), atol=1e-10)

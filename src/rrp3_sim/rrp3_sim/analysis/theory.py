@@ -225,6 +225,8 @@ def predict(scenario, robot) -> Prediction | None:
         try:
             robot.ik(x_d)
         except UnreachableError:
+            if robot.ik_method != 'closed_form':     # theory's top of the workspace: the RRP3's
+                return None
             # Above the workspace: the arm stops at its top (link 3 vertical),
             # under the target; the error left is the height it cannot reach.
             q_top = np.array([0.0, 0.5 * (robot.lower[1] + robot.upper[1]), np.pi / 2])
