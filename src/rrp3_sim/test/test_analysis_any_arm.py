@@ -80,12 +80,14 @@ def _write_bag(path, robot, law, space, rows, forces=None):
 
 def _run(robot, q0, law_fn, steps, wall=None):
     """Plant steps under law_fn(q, qd) -> (effort, reference, measurement); the rows
-    and the contact forces (state k, the effort applied from it)."""
+    and the contact forces (state k, the effort applied from it: saturated at the
+    effort limits, as the simulator reports it)."""
     plant = Plant(robot, wall=wall, q0=q0)
     rows, forces = [], []
     for _ in range(steps):
         q, qd = plant.q.copy(), plant.qd.copy()
         u, ref, meas = law_fn(q, qd)
+        u = plant.saturate(u)
         rows.append((plant.t, q, qd, u, ref, meas))
         forces.append(plant.contact_force.copy())
         plant.step(u)
