@@ -8,7 +8,8 @@ axis), the point targets are reachable, and a short simulation with the
 simulator's integrator (`rrp3_sim.plant.Plant`) under the scenario's law,
 written here from the textbook (quintic reference, PD + gravity, inverse
 dynamics, passive compliance; a null-space damping for the redundant arm),
-stays inside the effort limits, hits no joint stop and reaches its target.
+stays inside the effort and velocity limits, hits no joint stop and reaches
+its target.
 """
 from __future__ import annotations
 
@@ -88,6 +89,7 @@ def test_the_scenario_is_sound_for_its_arm(name):
     T = float(c.get('trajectory_duration', 0.0))
     x0 = robot.ee_position(q0)[axes]
     peak = np.zeros(robot.n)
+    speed = np.zeros(robot.n)
     stops = 0
     for k in range(int(round(doc['duration'] * 1000))):
         t, q, qd = k * 1e-3, plant.q, plant.qd
@@ -106,9 +108,11 @@ def test_the_scenario_is_sound_for_its_arm(name):
                 N = np.eye(robot.n) - np.linalg.pinv(J) @ J
                 u = u + N.T @ (10.0 * (q0 - q) - 2.0 * qd)
         peak = np.maximum(peak, np.abs(u))
+        speed = np.maximum(speed, np.abs(qd))
         plant.step(u)
         stops += bool(np.any((plant.q <= robot.lower) | (plant.q >= robot.upper)))
     assert np.all(peak < 0.9 * robot.effort_limit), (peak / robot.effort_limit).round(3).tolist()
+    assert np.all(speed < robot.velocity_limit), (speed / robot.velocity_limit).round(3).tolist()
     assert stops == 0
     if joint:
         assert np.max(np.abs(plant.q - q_d)) < 1e-3
