@@ -123,15 +123,25 @@ def _joints_line(m: dict) -> str:
         f'`{n}` [{u}]' for n, u in zip(j['names'], j['position_units'])) + '. ')
 
 
+def _law_rank(r: ArmRun) -> tuple:
+    """The report's order of the laws (rrp3_controllers' LAWS), then failed runs by name."""
+    from rrp3_controllers.laws import LAWS
+    order = list(LAWS)
+    law = r.metrics.get('controller')
+    return (order.index(law) if law in order else len(order), r.name)
+
+
 def section(runs: list, out: Path, number: int) -> list:
     """The "Other arms" blocks: heading (numbered `number`), intro, the summary table, then
-    per arm (in the order of first appearance) its runs' sections; figure paths relative to
-    out (the report's directory)."""
+    per arm (in the order of first appearance) its runs' sections, the laws in the report's
+    order; figure paths relative to out (the report's directory)."""
     out = Path(out)
-    blocks = [doc.Heading(1, TITLE), doc.Paragraph(INTRO), summary_table(runs)]
     arms: dict = {}
     for r in runs:
         arms.setdefault(_arm_name(r), []).append(r)
+    arms = {arm: sorted(rs, key=_law_rank) for arm, rs in arms.items()}
+    runs = [r for rs in arms.values() for r in rs]
+    blocks = [doc.Heading(1, TITLE), doc.Paragraph(INTRO), summary_table(runs)]
     for k, (arm, arm_runs) in enumerate(arms.items()):
         first_ok = next((r for r in arm_runs if r.ok), None)
         blocks += [doc.Heading(2, f'{number}.{k + 1} {arm}'),
