@@ -248,7 +248,8 @@ def predict(scenario, robot) -> Prediction | None:
             # A task on some axes (a planar arm's x, z): the springs in series in that
             # plane; the wall's normal must lie in it (else no prediction).
             sel = list(axes)
-            if abs(np.linalg.norm(n[sel]) - 1.0) > 1e-9:
+            if abs(np.linalg.norm(n[sel]) - 1.0) > 1e-9 or (
+                    law == 'compliance' and c['compliance_mode'] == 'active'):
                 return None
             gains = np.asarray(c['kp'], dtype=float)
             gains = gains[sel] if len(gains) == 3 else np.broadcast_to(gains, (len(sel),))
@@ -269,6 +270,8 @@ def predict(scenario, robot) -> Prediction | None:
                        _final_measurement, 0.01))
         p.rows.append(('contact force K (x_r - x_e) [N]', f_e, _steady_force, 0.01))
         return p
+    if _position_axes(c) != (0, 1, 2):
+        return None                  # the force laws' rows are written for a 3-D task
     f_d = np.asarray(c['f_desired'], dtype=float)
     if law == 'force_inner_position' and not np.any(np.asarray(c['ki'], dtype=float) > 0):
         kf = float(np.asarray(c['kf'], dtype=float) @ np.abs(n))
