@@ -293,3 +293,21 @@ def test_error_dynamics_closed_form_matches_an_integration(kp, kd):
         x = x + 1e-3 / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
         v = v + 1e-3 / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
     np.testing.assert_allclose(closed, np.array(out), atol=1e-10)
+
+
+def test_the_animation_places_a_task_reference_of_k_components_on_its_axes():
+    """A planar task's (x, z) reference is drawn in the arm's plane at the measured
+    end-effector's y; a 6-D task's first three components are its point."""
+    from rrp3_sim.analysis import animation as anim
+    robot = load_robot(PLANAR)
+    t = np.linspace(0.0, 1.0, 11)
+    q = robot.home + np.outer(t, [0.2, -0.1])
+    ref = np.column_stack([1.0 + t, 0.5 - t])                  # (x, z)
+    a = anim.arm_frames(robot, t, q, reference=(t, ref, 'task'), task_axes=TaskAxes((0, 2)),
+                        frames=11)
+    ee = np.array([robot.ee_position(x) for x in q])
+    np.testing.assert_allclose(a.reference, np.column_stack([ref[:, 0], ee[:, 1], ref[:, 1]]))
+    np.testing.assert_allclose(a.target, [2.0, ee[-1, 1], -0.5])
+    six = np.column_stack([1.0 + t, 2.0 * t, 0.5 - t, np.zeros((11, 3))])
+    b = anim.arm_frames(robot, t, q, reference=(t, six, 'task'), frames=11)
+    np.testing.assert_allclose(b.reference, six[:, :3])
