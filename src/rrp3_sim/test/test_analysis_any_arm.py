@@ -102,6 +102,8 @@ def _png_height(path):
 def test_task_axes_and_units():
     assert parse_axes('xz') == (0, 2) and task_axes({'task_axes': 'xz'}, 2) == TaskAxes((0, 2))
     assert task_axes({}, 3) == TaskAxes((0, 1, 2)) and task_axes(None, 6) == TaskAxes((0, 1, 2), 3)
+    assert task_axes({'task_axes': 'xz'}, 5) == TaskAxes((0, 2), 3)     # with orientation
+    assert task_axes({'task_axes': 'xz'}, 3) == TaskAxes((0, 1, 2))     # the whole point
     assert TaskAxes((0, 2)).labels('e_') == ['e_x [m]', 'e_z [m]']
     np.testing.assert_allclose(TaskAxes((0, 2)).point([[1.0, 2.0]], [[7.0, 8.0, 9.0]]),
                                [[1.0, 8.0, 2.0]])
@@ -311,3 +313,19 @@ def test_the_animation_places_a_task_reference_of_k_components_on_its_axes():
     six = np.column_stack([1.0 + t, 2.0 * t, 0.5 - t, np.zeros((11, 3))])
     b = anim.arm_frames(robot, t, q, reference=(t, six, 'task'), frames=11)
     np.testing.assert_allclose(b.reference, six[:, :3])
+
+
+def test_planar_theory_reads_a_task_state_of_two_or_three_components(tmp_path):
+    """x_desired on (x, z) beside the state's x and z, whether the law reports the
+    task's two components or the whole point."""
+    from rrp3_sim.analysis.series import Series
+    from rrp3_sim.analysis.theory import predict
+    robot = load_robot(PLANAR)
+    sc = _scenario(tmp_path, PLANAR, '', 'operational_pd_gravity', 1.0,
+                   {'initial_positions': list(robot.home)},
+                   {'task_axes': 'xz', 'x_desired': [1.1, 0.0, 0.6]})
+    pred = predict(sc, robot)
+    for meas in ([1.1, 0.6], [1.1, 0.3, 0.6]):
+        (row,) = pred.compare({}, Series(np.zeros(1), {'measurement': np.array([meas])}), None)
+        assert row['predicted'] == row['measured'] == [1.1, 0.6], row
+        assert row['quantity'] == 'steady end-effector position on x, z [m] = x_desired'

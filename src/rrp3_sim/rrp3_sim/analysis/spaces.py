@@ -93,12 +93,20 @@ def parse_axes(text: str) -> tuple:
     return tuple(AXES.index(c) for c in text)
 
 
+def law_axes(controller: Optional[dict]) -> tuple:
+    """The base-frame axes a law's task controls: its ``task_axes`` (none or empty: x, y, z)."""
+    given = (controller or {}).get('task_axes')
+    return parse_axes(given) if given else (0, 1, 2)
+
+
 def task_axes(controller: Optional[dict], k: int) -> TaskAxes:
     """The components of a k-component task state of a law with these parameters
-    (its optional ``task_axes``; none or empty: x, y, z). Components past the
-    position axes are orientation (a 6-D task: 3)."""
-    given = (controller or {}).get('task_axes')
-    axes = parse_axes(given) if given else (0, 1, 2)
-    if k < len(axes):
-        axes = axes[:k]
-    return TaskAxes(axes, max(0, k - len(axes)))
+    (its optional ``task_axes``; none or empty: x, y, z): the law's axes when k is
+    their number (then 3 orientation components when k is 3 more); a state of 3
+    (or 6) components that is not that is the whole point x, y, z (and orientation)."""
+    axes = law_axes(controller)
+    if k in (len(axes), len(axes) + 3):
+        return TaskAxes(axes, k - len(axes))
+    if k in (3, 6):
+        return TaskAxes((0, 1, 2), k - 3)
+    return TaskAxes(axes[:k], max(0, k - len(axes)))

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .spaces import joint_units, task_axes, unit_list
+from .spaces import joint_units, law_axes, task_axes, unit_list
 
 
 @dataclass
@@ -101,18 +101,24 @@ def _models(scenario):
 
 def _position_axes(c: dict) -> tuple:
     """The base-frame axes a task-space law controls (its task_axes; default x, y, z)."""
-    return task_axes(c, 3).axes
+    return law_axes(c)
 
 
 def _axes_name(axes) -> str:
     return ', '.join('xyz'[a] for a in axes)
 
 
-def _final_position(axes):
-    """The last measured end-effector position on the task's axes (a 6-D task's first
-    components), None without a controller state."""
+def _final_position(axes, c: dict):
+    """The last measured end-effector position on these axes (from the task state's
+    components, spaces.task_axes), None without a controller state."""
     def measure(m, cs, w):
-        return None if cs is None else cs['measurement'][-1][:len(axes)]
+        if cs is None:
+            return None
+        last = cs['measurement'][-1]
+        have = task_axes(c, len(last)).axes
+        if not set(axes) <= set(have):
+            return None
+        return [last[have.index(a)] for a in axes]
     return measure
 
 
@@ -220,7 +226,7 @@ def predict(scenario, robot) -> Prediction | None:
         axes = _position_axes(c)
         if axes != (0, 1, 2):            # a task on some axes (a planar arm's x, z)
             p.rows.append((f'steady end-effector position on {_axes_name(axes)} [m] = x_desired',
-                           x_d[list(axes)], _final_position(axes), 1e-3))
+                           x_d[list(axes)], _final_position(axes, c), 1e-3))
             return p
         try:
             robot.ik(x_d)
@@ -237,7 +243,7 @@ def predict(scenario, robot) -> Prediction | None:
                            [x_d[0], x_d[1], z_top], _final_measurement, 0.05))
             return p
         p.rows.append(('steady end-effector position [m] = x_desired', x_d,
-                       _final_position(axes), 1e-3))
+                       _final_position(axes, c), 1e-3))
         return p
     if not scenario.simulator.get('wall.enabled'):
         return None
@@ -258,7 +264,7 @@ def predict(scenario, robot) -> Prediction | None:
             f3 = np.zeros(3)
             f3[sel] = f_e
             p.rows.append((f'equilibrium on {_axes_name(axes)} x_e = (K_P + K n n^T)^-1 '
-                           '(K_P x_d + K n n^T x_r) [m]', x_e, _final_measurement, 0.01))
+                           '(K_P x_d + K n n^T x_r) [m]', x_e, _final_position(axes, c), 0.01))
             p.rows.append(('contact force K n n^T (x_r - x_e) [N]', f3, _steady_force, 0.01))
             return p
         kp = np.diag(np.asarray(c['kp'], dtype=float))
