@@ -192,16 +192,19 @@ class RobotParams:
     joints: tuple[JointParams, ...]
     ee_dh: "DHRow | Transform"
     source: str
-    #: The rest pose (n,): robot.yaml's optional ``home``; None = each joint's 0
-    #: clipped into its limits (:attr:`home_positions`).
+    #: The rest pose (n,): robot.yaml's optional ``home``; None = each joint's 0,
+    #: or the middle of its range where 0 is outside it (:attr:`home_positions`).
     home: "tuple[float, ...] | None" = None
 
     @property
     def home_positions(self) -> tuple[float, ...]:
-        """The rest pose: ``home`` if given, else each joint's 0 clipped into its limits."""
+        """The rest pose: ``home`` if given, else each joint's 0, or the middle of its
+        range where 0 is outside it (never a joint at its stop: the Panda's elbow,
+        joint 4 in [-3.07, -0.07] rad, rests at -1.57)."""
         if self.home is not None:
             return tuple(self.home)
-        return tuple(min(max(0.0, j.limits.lower), j.limits.upper) for j in self.joints)
+        return tuple(0.0 if j.limits.lower <= 0.0 <= j.limits.upper
+                     else 0.5 * (j.limits.lower + j.limits.upper) for j in self.joints)
 
     @property
     def base_row(self) -> Flat12:

@@ -89,8 +89,10 @@ class ValidatedParameters(Generic[T]):
                   for name, p in schema.params.items()}
         self._warn_unknown()
         for name, p in schema.params.items():
-            if values[name] == [] and p.type.endswith('_array'):
-                # rclpy types an empty list as a byte array: declare the type, then set [].
+            if values[name] == [] and p.type.endswith('_array') and not p.read_only:
+                # rclpy types an empty list as a byte array: declare the type, then set []
+                # (so that a later set of a typed list is accepted). A read-only one cannot
+                # be set after its declaration: it stays [] as rclpy types it (a byte array).
                 from rclpy.parameter import Parameter
                 node.declare_parameter(name, self._types[name], descriptor(p), ignore_override=True)
                 node.set_parameters([Parameter(name, self._types[name], [])])

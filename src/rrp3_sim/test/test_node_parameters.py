@@ -74,10 +74,11 @@ def _assert_declared(node, schema: st.Schema, given: dict) -> None:
             value = list(value)
         assert value == given.get(name, p.default), name
         # rclpy types an empty list as a byte array whatever the descriptor says
-        # (ROS 2 cannot type []): an empty default (initial_positions: the
-        # robot's home) is declared so, with its value [].
+        # (ROS 2 cannot type []): a read-only empty default (initial_positions:
+        # the robot's home) is declared so, with its value []; a writable one
+        # (q_rest) is declared with its type, then set to [] (rrp3_ros.parameters).
         kind = (Parameter.Type.BYTE_ARRAY if p.type.endswith('_array') and value == []
-                else Parameter.Type[ros_type(p).name])
+                and p.read_only else Parameter.Type[ros_type(p).name])
         assert d.type == kind.value, name
         assert d.description == p.description and d.read_only == p.read_only, name
         assert d.additional_constraints == p.constraints(), name

@@ -24,8 +24,7 @@ from rrp3_ros.validation import ParameterValueError
 from rrp3_sim.wall import Wall
 
 PANDA = 'package://rrp3_description/urdf/panda.urdf'
-#: Franka's "ready" pose: every joint well inside its limits (the Panda's
-#: Robot.home, 0 clipped into the limits, has joint 4 at its upper stop).
+#: Franka's "ready" pose: every joint well inside its limits.
 READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 TASK_LAWS = sorted(name for name, law in LAWS.items() if law.space == TASK)
 
