@@ -192,19 +192,20 @@ class RobotParams:
     joints: tuple[JointParams, ...]
     ee_dh: "DHRow | Transform"
     source: str
-    #: The rest pose (n,): robot.yaml's optional ``home``; None = each joint's 0,
-    #: or the middle of its range where 0 is outside it (:attr:`home_positions`).
+    #: The rest pose (n,): robot.yaml's optional ``home``; None = the middle of
+    #: each joint's range (:attr:`home_positions`).
     home: "tuple[float, ...] | None" = None
 
     @property
     def home_positions(self) -> tuple[float, ...]:
-        """The rest pose: ``home`` if given, else each joint's 0, or the middle of its
-        range where 0 is outside it (never a joint at its stop: the Panda's elbow,
-        joint 4 in [-3.07, -0.07] rad, rests at -1.57)."""
+        """The rest pose: ``home`` if given, else the middle of each joint's range
+        (0 for a joint without finite limits): as far from the stops as the joint
+        goes (the Panda's elbow, joint 4 in [-3.07, -0.07] rad, rests at -1.57; its
+        joint 6, in [-0.02, 3.75], at 1.87)."""
         if self.home is not None:
             return tuple(self.home)
-        return tuple(0.0 if j.limits.lower <= 0.0 <= j.limits.upper
-                     else 0.5 * (j.limits.lower + j.limits.upper) for j in self.joints)
+        mid = [0.5 * (j.limits.lower + j.limits.upper) for j in self.joints]
+        return tuple(m if math.isfinite(m) else 0.0 for m in mid)
 
     @property
     def base_row(self) -> Flat12:

@@ -143,8 +143,8 @@ class Robot:
         self.upper = _readonly([j.limits.upper for j in params.joints])
         self.effort_limit = _readonly([j.limits.effort for j in params.joints])
         self.velocity_limit = _readonly([j.limits.velocity for j in params.joints])
-        #: The rest pose (robot.yaml's ``home``, else each joint's 0, or the middle
-        #: of its range where 0 is outside it): the simulator's default initial state, the null-space posture.
+        #: The rest pose (robot.yaml's ``home``, else the middle of each joint's
+        #: range): the simulator's default initial state, the null-space posture.
         self.home = _readonly(list(params.home_positions))
         closed = PositionIK(params)
         #: "closed_form" (the RRP3 structure, :class:`.ik.PositionIK`) or "numeric" (:class:`.ik.NumericIK`).

@@ -26,13 +26,13 @@ def test_bad_robot_parameters_are_refused_naming_the_parameter():
         robot_model('', 0.0, generate_urdf(load_robot().params), 'nope')
 
 
-def test_the_rest_pose_comes_from_robot_yaml_or_is_zero_or_mid_range():
+def test_the_rest_pose_comes_from_robot_yaml_or_is_the_middle_of_each_range():
     assert load_robot().home.tolist() == [0.0, -0.15, 0.0]
-    xml = generate_urdf(load_robot().params)
-    assert robot_model('', 0.0, xml, 'ee_link').home.tolist() == [0.0, 0.0, 0.0]   # joint2's range [-0.3, 0] holds 0
+    xml = generate_urdf(load_robot().params)       # no home in a URDF: mid-range
+    assert robot_model('', 0.0, xml, 'ee_link').home.tolist() == [0.0, -0.15, 0.0]
     panda = robot_model('package://rrp3_description/urdf/panda.urdf', 0.0)
-    lo, hi = panda.lower[3], panda.upper[3]                 # the elbow: 0 is outside its range
-    assert hi < 0.0 and panda.home[3] == 0.5 * (lo + hi) and panda.home[[0, 1, 2, 4, 5, 6]].tolist() == [0.0] * 6
+    assert panda.home.tolist() == (0.5 * (panda.lower + panda.upper)).tolist()
+    assert panda.home[3] < -1.5 and panda.home[5] > 1.8      # the elbow and the wrist: off 0
 
 
 def test_a_shipped_robot_is_named_by_its_package_uri():

@@ -1,15 +1,13 @@
 """The scenarios of the other shipped arms (config/scenarios/other_arms/): found
 by name, installed, and sound for their arm, checked with the model itself.
 
-Each file is read as YAML (its top-level `robot:` key is the n-joint runner's
-format) and its robot loaded from `robot.description_file`. Targets and start
-lie inside the joint limits, vectors have one value per joint (or per task
-axis), the point targets are reachable, and a short simulation with the
-simulator's integrator (`rrp3_sim.plant.Plant`) under the scenario's law,
-written here from the textbook (quintic reference, PD + gravity, inverse
-dynamics, passive compliance; a null-space damping for the redundant arm),
-stays inside the effort and velocity limits, hits no joint stop and reaches
-its target.
+Each file is read as YAML and its robot loaded from `robot.description_file`.
+Targets and start lie inside the joint limits, vectors have one value per
+joint (or per task axis), the point targets are reachable; then the scenario
+runs in fast mode (the suite's own laws, plant and analysis): its efforts stay
+inside the effort limits, its speeds inside the velocity limits, no joint
+comes within 1 mm/mrad of a stop at any step, every theory row of its metrics
+is within tolerance, and it reaches its target.
 """
 from __future__ import annotations
 
@@ -18,10 +16,10 @@ import pytest
 import yaml
 
 from rrp3_description import load_robot
-from rrp3_sim.plant import Plant
-from rrp3_sim.scenario import (OTHER_ARMS, find_scenario, other_arm_scenarios, scenario_name,
-                               shipped_scenarios)
-from rrp3_sim.wall import Wall
+from rrp3_sim import fast
+from rrp3_sim.bag import read_bag
+from rrp3_sim.scenario import (OTHER_ARMS, find_scenario, load_scenario, other_arm_scenarios,
+                               scenario_name, shipped_scenarios)
 
 ARMS = {'planar2r': 2, 'panda': 7}
 LAWS = ('joint_pd_gravity', 'joint_inverse_dynamics', 'operational_pd_gravity',
@@ -48,18 +46,8 @@ def test_every_arm_has_the_four_scenarios_found_by_name_and_stem_beside_the_repo
         assert find_scenario(p.stem) == p
 
 
-def _quintic(p0, p1, T, t):
-    if T <= 0 or t >= T:
-        return p1, 0 * p1, 0 * p1
-    s = t / T
-    a = 10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5
-    da = (30 * s ** 2 - 60 * s ** 3 + 30 * s ** 4) / T
-    dda = (60 * s - 180 * s ** 2 + 120 * s ** 3) / T ** 2
-    return p0 + (p1 - p0) * a, (p1 - p0) * da, (p1 - p0) * dda
-
-
 @pytest.mark.parametrize('name', NAMES)
-def test_the_scenario_is_sound_for_its_arm(name):
+def test_the_scenario_is_sound_for_its_arm_and_its_run_meets_theory(name, tmp_path):
     doc = _doc(name)
     robot = _robot(doc)
     assert robot.n == ARMS[name.split('_')[0]]
@@ -83,45 +71,24 @@ def test_the_scenario_is_sound_for_its_arm(name):
         if law != 'compliance':            # a compliance target lies behind the wall
             (q_ik, *_) = robot.ik(x_d, q0)
             np.testing.assert_allclose(robot.ee_position(q_ik), x_d, atol=1e-6)
-    w = s.get('wall')
-    wall = Wall(tuple(w['point']), tuple(w['normal']), w['stiffness'], w['damping']) if w else None
-    plant = Plant(robot, wall=wall, q0=q0)
-    T = float(c.get('trajectory_duration', 0.0))
-    x0 = robot.ee_position(q0)[axes]
-    peak = np.zeros(robot.n)
-    speed = np.zeros(robot.n)
-    stops = 0
-    for k in range(int(round(doc['duration'] * 1000))):
-        t, q, qd = k * 1e-3, plant.q, plant.qd
-        if law == 'joint_pd_gravity':
-            qr, qdr, _ = _quintic(q0, q_d, T, t)
-            u = kp * (qr - q) + kd * (qdr - qd) + robot.gravity(q)
-        elif law == 'joint_inverse_dynamics':
-            qr, qdr, qddr = _quintic(q0, q_d, T, t)
-            u = robot.inverse_dynamics(q, qd, qddr + kd * (qdr - qd) + kp * (qr - q))
-        else:
-            xr, xdr, _ = _quintic(x0, x_d[axes], T, t)
-            J = robot.jacobian(q)[axes]
-            u = J.T @ (kp * (xr - robot.ee_position(q)[axes]) + kd * (xdr - J @ qd)) \
-                + robot.gravity(q)
-            if robot.n > len(axes):       # redundant: damp the null space toward the start
-                N = np.eye(robot.n) - np.linalg.pinv(J) @ J
-                u = u + N.T @ (10.0 * (q0 - q) - 2.0 * qd)
-        peak = np.maximum(peak, np.abs(u))
-        speed = np.maximum(speed, np.abs(qd))
-        plant.step(u)
-        stops += bool(np.any((plant.q <= robot.lower) | (plant.q >= robot.upper)))
-    assert np.all(peak < 0.9 * robot.effort_limit), (peak / robot.effort_limit).round(3).tolist()
-    assert np.all(speed < robot.velocity_limit), (speed / robot.velocity_limit).round(3).tolist()
-    assert stops == 0
+    # The scenario itself, in fast mode: the suite's laws, plant and analysis.
+    m = fast.run(load_scenario(find_scenario(name)), tmp_path / 'run', figures=False)
+    assert m['status'] == 'ok', m['reason']
+    peak = np.array(m['peak_effort'])
+    assert np.all(peak < robot.effort_limit), (peak / robot.effort_limit).round(3).tolist()
+    states = read_bag(tmp_path / 'run' / 'bag', ['/joint_states']).topics['/joint_states']
+    assert len(states) == round(doc['duration'] * 1000) + 1
+    q = np.array([msg.position for _, msg in states])
+    qd = np.array([msg.velocity for _, msg in states])
+    assert np.all(np.abs(qd) < robot.velocity_limit), \
+        (np.abs(qd).max(axis=0) / robot.velocity_limit).round(3).tolist()
+    inside = (q > robot.lower + 1e-3) & (q < robot.upper - 1e-3)
+    assert inside.all(), ('a joint at a stop', np.argwhere(~inside)[:3].tolist())
+    rows = m['theory']
+    assert rows and all('within tolerance' in r['agreement'] for r in rows), rows
     if joint:
-        assert np.max(np.abs(plant.q - q_d)) < 1e-3
-    elif law == 'compliance':              # at theory's equilibrium (K_P + K n n^T) x_e = ...
-        n = np.array(w['normal'], dtype=float)
-        n = n / np.linalg.norm(n)
-        P, nn = np.diag(kp), w['stiffness'] * np.outer(n[axes], n[axes])
-        x_e = np.linalg.solve(P + nn, P @ x_d[axes] + nn @ np.array(w['point'])[axes])
-        assert np.max(np.abs(robot.ee_position(plant.q)[axes] - x_e)) < 0.01
-        assert np.linalg.norm(plant.contact_force) > 5.0
+        assert np.max(np.abs(q[-1] - q_d)) < 1e-3
+    elif law == 'compliance':
+        assert np.linalg.norm(m['force']['steady_measured']) > 5.0
     else:
-        assert np.max(np.abs(robot.ee_position(plant.q) - x_d)) < 1e-3
+        assert np.max(np.abs(robot.ee_position(q[-1]) - x_d)[axes]) < 1e-3

@@ -1,45 +1,60 @@
-"""n joints over ROS (issue 22's done-when tests for joint space): the
-7-joint Panda (the packaged URDF) under joint PD + gravity, run by
-`experiment` as three processes (simulator, controller, recorder) over Fast
-DDS, reaches its target within 1e-3 rad, and its fast-mode twin writes the
-same bag, message for message, floats bit for bit (read back with the mcap
-library, as test_parity does). Also: the nodes refuse a per-joint parameter
-of the wrong length at start, naming the robot and its joints."""
+"""n joints over ROS (issue 22's done-when tests): on the 7-joint Panda (the
+packaged URDF), its shipped scenarios run by `experiment` as three processes
+(simulator, controller, recorder) over Fast DDS: joint PD + gravity reaches
+its target within 1e-3 rad; operational PD + gravity reaches its 3-D point
+within 1e-3 m (the tip's position from the model's forward kinematics of the
+last joint state) with no joint at a stop at any step; and each fast-mode twin
+writes the same bag, message for message, floats bit for bit (read back with
+the mcap library, as test_parity does). Also: the nodes refuse a per-joint
+parameter of the wrong length at start, naming the robot and its joints."""
 import json
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 from test_parity import read_with_mcap
 
+from rrp3_description import load_robot
 from rrp3_sim import fast
 from rrp3_sim.processes import executable
-from rrp3_sim.scenario import load_scenario
+from rrp3_sim.scenario import find_scenario, load_scenario
 
-ARMS = Path(__file__).parents[1] / 'fixtures' / 'arms'
 PANDA = 'package://rrp3_description/urdf/panda.urdf'
+#: A joint closer than this to a stop at any step counts as hitting it [rad].
+STOP_MARGIN = 1e-3
 
 
-@pytest.mark.timeout(300)
-def test_panda_joint_pd_gravity_over_ros_reaches_its_target_and_equals_fast_mode(ros, tmp_path):
-    path = ARMS / 'panda_joint_pd_gravity.yaml'
+def _positions(states) -> np.ndarray:
+    """(N, n) joint positions of a bag's /joint_states (floats as their hex bits)."""
+    return np.array([[float.fromhex(x) for x in dict(m)['position']] for _, m in states])
+
+
+@pytest.mark.timeout(360)
+@pytest.mark.parametrize('name', ['panda_joint_pd_gravity', 'panda_operational_pd_gravity'])
+def test_panda_over_ros_reaches_its_target_without_a_stop_and_equals_fast_mode(name, ros,
+                                                                               tmp_path):
+    path = find_scenario(name)
     sc = load_scenario(path)
+    robot = load_robot(PANDA, tip_link=sc.controller['tip_link'] or None)
     out = tmp_path / 'ros'
     r = subprocess.run([executable('experiment'), str(path), '--out', str(out), '--no-figures'],
-                       env=ros.env, capture_output=True, text=True, timeout=240)
+                       env=ros.env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     bag = read_with_mcap(out / 'bag')
     states = bag['/joint_states']
     steps = round(sc.duration * 1000)
     assert len(states) == steps + 1
-    last = dict(states[-1][1])           # field -> value (floats as their hex bits)
-    assert list(last['name']) == [f'panda_joint{i}' for i in range(1, 8)]
-    position = last['position']
-    q = np.array([float.fromhex(x) for x in position])
-    assert q.shape == (7,)
-    np.testing.assert_allclose(q, sc.controller['q_desired'], atol=1e-3, rtol=0)
+    assert list(dict(states[-1][1])['name']) == [f'panda_joint{i}' for i in range(1, 8)]
+    q = _positions(states)
+    assert q.shape == (steps + 1, 7)
+    inside = (q > robot.lower + STOP_MARGIN) & (q < robot.upper - STOP_MARGIN)
+    assert inside.all(), ('a joint at a stop', np.argwhere(~inside)[:5].tolist())
+    if sc.law == 'joint_pd_gravity':
+        np.testing.assert_allclose(q[-1], sc.controller['q_desired'], atol=1e-3, rtol=0)
+    else:
+        x = robot.ee_position(q[-1])
+        assert np.max(np.abs(x - np.asarray(sc.controller['x_desired']))) < 1e-3, x.tolist()
     effort = dict(bag['/effort_controller/commands'][-1][1])['data']
     assert len(effort) == 7
     metrics = json.loads((out / 'metrics.json').read_text())

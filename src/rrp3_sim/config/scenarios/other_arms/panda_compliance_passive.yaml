@@ -10,6 +10,7 @@ simulator:
   wall: {enabled: true, point: [0.0, 0.0, 0.3], normal: [0.0, 0.0, 1.0], stiffness: 5000.0, damping: 50.0}
 controller:
   controller: compliance
+  q_rest: [0.0, -0.7853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]   # null-space posture: the start, Franka's ready pose
   compliance_mode: passive
   x_desired: [0.45, 0.0, 0.28]   # 0.02 m below the table
   trajectory_duration: 1.5

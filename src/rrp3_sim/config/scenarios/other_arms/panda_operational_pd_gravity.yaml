@@ -9,6 +9,7 @@ simulator:
   safe_damping: [5.0, 5.0, 5.0, 5.0, 1.0, 1.0, 0.2]
 controller:
   controller: operational_pd_gravity
+  q_rest: [0.0, -0.7853981633974483, 0.0, -2.356194490192345, 0.0, 1.5707963267948966, 0.7853981633974483]   # null-space posture: the start, Franka's ready pose
   x_desired: [0.45, 0.15, 0.45]
   trajectory_duration: 1.5
   kp: [800.0, 800.0, 800.0]   # N/m

@@ -1,6 +1,6 @@
 name: planar2r_compliance_passive
 description: "Other arms, planar 2R: passive compliance against an elastic wall at x = 1.3 m"
-duration: 4.0
+duration: 8.0
 robot:
   description_file: package://rrp3_description/config/planar2r.yaml
 simulator:

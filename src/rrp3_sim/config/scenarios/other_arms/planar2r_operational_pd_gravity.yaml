@@ -1,6 +1,6 @@
 name: planar2r_operational_pd_gravity
 description: "Other arms, planar 2R: PD control with gravity compensation in the operational space (the x-z plane)"
-duration: 4.0
+duration: 8.0
 robot:
   description_file: package://rrp3_description/config/planar2r.yaml
 simulator:
