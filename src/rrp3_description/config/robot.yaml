@@ -19,6 +19,10 @@ gravity: [0.0, 0.0, -9.81]     # m/s^2, in the base frame (z up)
 
 # The rest pose [rad, m, rad]: the simulator's default initial state.
 home: [0.0, -0.15, 0.0]
+# The damping of the simulator's safe hold tau = g(q) - D q' (gravity_hold) when
+# commands are stale [N m s/rad, N s/m, N m s/rad]; an arm without one gets
+# B_ii(home) / 0.2 s (rrp3_description.Robot.hold_damping).
+hold_damping: [2.0, 20.0, 0.5]
 
 # base_link -> frame 0: the base column of height l_b.
 base_dh: {a: 0.0, alpha: 0.0, d: 0.15, theta: 0.0}

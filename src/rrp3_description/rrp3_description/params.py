@@ -195,6 +195,9 @@ class RobotParams:
     #: The rest pose (n,): robot.yaml's optional ``home``; None = the middle of
     #: each joint's range (:attr:`home_positions`).
     home: "tuple[float, ...] | None" = None
+    #: The damping of a safe hold, per joint [N m s/rad | N s/m]: robot.yaml's
+    #: optional ``hold_damping``; None = derived from the model (Robot.hold_damping).
+    hold_damping: "tuple[float, ...] | None" = None
 
     @property
     def home_positions(self) -> tuple[float, ...]:
@@ -381,7 +384,7 @@ class _Reader:
 
     def robot(self, data: Any) -> RobotParams:
         d = self.mapping(data, "", {"name", "base_frame", "ee_frame", "gravity", "base_dh", "joints", "ee_dh"},
-                         {"home"})
+                         {"home", "hold_damping"})
         joints_data = d["joints"]
         if not isinstance(joints_data, list) or not joints_data:
             raise self.fail("joints", "a non-empty list of joints", joints_data)
@@ -398,7 +401,20 @@ class _Reader:
                            joints=joints,
                            ee_dh=self.dh(d["ee_dh"], "ee_dh"),
                            source=self.source,
-                           home=self.home(d.get("home"), joints))
+                           home=self.home(d.get("home"), joints),
+                           hold_damping=self.hold_damping(d.get("hold_damping"), joints))
+
+    def hold_damping(self, value: Any, joints: tuple) -> "tuple[float, ...] | None":
+        """The optional hold damping: one finite number >= 0 per joint."""
+        if value is None:
+            return None
+        if not isinstance(value, (list, tuple)) or len(value) != len(joints):
+            raise self.fail("hold_damping", f"a list of {len(joints)} numbers (one per joint)", value)
+        d = tuple(self.number(x, f"hold_damping[{i}]") for i, x in enumerate(value))
+        for i, x in enumerate(d):
+            if not x >= 0.0:
+                raise self.fail(f"hold_damping[{i}]", "a damping >= 0", x)
+        return d
 
     def home(self, value: Any, joints: tuple) -> "tuple[float, ...] | None":
         """The optional rest pose: one number per joint, inside its limits."""

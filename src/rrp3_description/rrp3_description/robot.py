@@ -146,6 +146,7 @@ class Robot:
         #: The rest pose (robot.yaml's ``home``, else the middle of each joint's
         #: range): the simulator's default initial state, the null-space posture.
         self.home = _readonly(list(params.home_positions))
+        self._hold_damping: np.ndarray | None = None
         closed = PositionIK(params)
         #: "closed_form" (the RRP3 structure, :class:`.ik.PositionIK`) or "numeric" (:class:`.ik.NumericIK`).
         self.ik_method = "numeric" if closed.problem else "closed_form"
@@ -160,6 +161,23 @@ class Robot:
         self._one = _OneState(self)
         self._arrays = _Arrays(self)
         self._state = (self.n,)
+
+    #: The time constant [s] of the derived hold damping (:attr:`hold_damping`).
+    HOLD_TIME_CONSTANT = 0.2
+
+    @property
+    def hold_damping(self) -> np.ndarray:
+        """The damping D [N m s/rad | N s/m, per joint] of a safe hold
+        tau = g(q) - D q' (the simulator's gravity_hold when commands are
+        stale): robot.yaml's ``hold_damping`` (the report arm: [2, 20, 0.5]),
+        else B_ii(home) / HOLD_TIME_CONSTANT, which slows each joint alone
+        with a 0.2 s time constant at the rest pose."""
+        if self._hold_damping is None:
+            given = self.params.hold_damping
+            d = (list(given) if given is not None else
+                 (np.diag(self.mass_matrix(self.home)) / self.HOLD_TIME_CONSTANT).tolist())
+            self._hold_damping = _readonly(d)
+        return self._hold_damping
 
     def with_friction(self, viscous: Any = None, coulomb: Any = None) -> "Robot":
         """A copy of this robot with other joint friction (per joint; None keeps it).

@@ -40,3 +40,19 @@ def test_a_shipped_robot_is_named_by_its_package_uri():
     assert panda.n == 7 and panda.joint_names[0] == 'panda_joint1'
     with pytest.raises(ParameterValueError, match=r'^robot_description_file: .*nothere.urdf'):
         robot_model('package://rrp3_description/urdf/nothere.urdf', 0.0)
+
+
+@pytest.mark.parametrize('key, value, words', [
+    ('home', [0.0, -0.15], 'home: expected a list of 3 numbers (one per joint)'),
+    ('home', [0.0, 0.5, 0.0], 'home[1]: expected a position of joint2 inside [-0.3, 0]'),
+    ('hold_damping', [1.0], 'hold_damping: expected a list of 3 numbers (one per joint)'),
+    ('hold_damping', [1.0, -2.0, 0.5], 'hold_damping[1]: expected a damping >= 0')])
+def test_a_bad_rest_pose_or_hold_damping_is_refused_naming_the_key(key, value, words, tmp_path):
+    import yaml
+    doc = yaml.safe_load(packaged_robot_yaml().read_text())
+    doc[key] = value
+    f = tmp_path / 'arm.yaml'
+    f.write_text(yaml.safe_dump(doc))
+    with pytest.raises(ParameterValueError) as e:
+        robot_model(str(f), 0.0)
+    assert words in str(e.value)

@@ -132,12 +132,12 @@ simulator:
     description: "Effort without a valid command: gravity_hold (g(q) - safe_damping * qd) or zero."
   safe_damping:
     type: double_array
-    default_value: [2.0, 20.0, 0.5]
+    default_value: []
     description: >-
       Damping of gravity_hold per joint [N m s/rad | N s/m], or one value for every joint;
-      the default is the report arm's (3 joints): give it for another arm.
+      empty = the robot's hold damping (robot.yaml's hold_damping, [2.0, 20.0, 0.5] for the
+      report arm; else B_ii(home) / 0.2 s).
     validation:
-      not_empty<>: []
       lower_element_bounds<>: [0.0]
   friction_viscous:
     type: double_array

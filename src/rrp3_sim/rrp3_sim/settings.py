@@ -59,7 +59,8 @@ class SimSettings:
 
     The per-joint ones (q0, qd0, safe_damping, friction_viscous) are as given
     until :func:`for_robot` sizes them for the robot (``sized``): an empty q0
-    is the robot's home, an empty qd0 zeros, one safe_damping value every
+    is the robot's home, an empty qd0 zeros, an empty safe_damping the
+    robot's hold damping (Robot.hold_damping), one safe_damping value every
     joint's."""
 
     step_ns: int
@@ -102,8 +103,8 @@ def for_robot(s: SimSettings, robot) -> SimSettings:
     q0 = (np.array(robot.home, dtype=float) if len(s.q0) == 0
           else v.per_joint('initial_positions', s.q0, robot))
     qd0 = np.zeros(robot.n) if len(s.qd0) == 0 else v.per_joint('initial_velocities', s.qd0, robot)
-    damping = v.per_joint('safe_damping', s.safe_damping, robot, minimum=0.0, one=True,
-                          report_default=True)
+    damping = (np.array(robot.hold_damping) if len(s.safe_damping) == 0 else
+               v.per_joint('safe_damping', s.safe_damping, robot, minimum=0.0, one=True))
     friction = (None if s.friction_viscous is None
                 else v.per_joint('friction_viscous', s.friction_viscous, robot, minimum=0.0))
     return dataclasses.replace(s, q0=q0, qd0=qd0, safe_damping=damping, friction_viscous=friction,

@@ -110,7 +110,7 @@ def test_the_first_frame_is_the_runs_first_state_and_the_drawing_shows_the_data(
 def test_any_number_of_joints(tmp_path, joints):
     """Written against Robot.frames: an arm of 2 or 4 joints draws its n + 3 chain points."""
     doc = yaml.safe_load(open(load_robot().params.source))
-    doc.pop('home')                      # the packaged arm's rest pose has 3 values
+    doc.pop('home'), doc.pop('hold_damping')     # the packaged arm's: 3 values each
     while len(doc['joints']) < joints:
         j = copy.deepcopy(doc['joints'][-1])
         j['name'] = f'joint{len(doc["joints"]) + 1}'

@@ -101,10 +101,9 @@ PANDA_CTL = {'controller': 'joint_pd_gravity', 'q_desired': [0.0, 0.0, 0.0, -1.0
      f'{PANDA_JOINTS}\\), got 3'),
     ({'description_file': PANDA}, {'initial_velocities': [0.0, 0.0], 'safe_damping': 1.0},
      PANDA_CTL, 'simulator: initial_velocities must have 7 values'),
-    ({'description_file': PANDA}, {}, PANDA_CTL,
+    ({'description_file': PANDA}, {'safe_damping': [2.0, 20.0, 0.5]}, PANDA_CTL,
      f"simulator: safe_damping must have 7 values \\(one per joint of panda: {PANDA_JOINTS}\\) "
-     "or 1 \\(for every joint\\), got 3: \\[2.0, 20.0, 0.5\\] \\(3 values are the report "
-     "arm's default: give safe_damping for this arm\\)"),
+     "or 1 \\(for every joint\\), got 3: \\[2.0, 20.0, 0.5\\]"),
     ({'description_file': PANDA}, {'safe_damping': 1.0, 'friction_viscous': [0.1, 0.1]},
      PANDA_CTL, 'simulator: friction_viscous must have 7 values'),
     ({'description_file': PANDA}, {'safe_damping': 1.0}, {**PANDA_CTL, 'kp': [100.0, 400.0, 25.0]},
@@ -139,7 +138,11 @@ def test_settings_refuse_wrong_lengths_with_the_joint_names(panda):
     assert one.safe_damping.tolist() == [3.0] * 7 and one.q0.tolist() == panda.home.tolist()
     report = for_robot(simulator_settings({}), load_robot())
     assert report.q0.tolist() == [0.0, -0.15, 0.0]       # the old default: the home
-    assert report.safe_damping.tolist() == [2.0, 20.0, 0.5]
+    assert report.safe_damping.tolist() == [2.0, 20.0, 0.5]   # robot.yaml's hold_damping
+    derived = for_robot(simulator_settings({}), panda)      # a URDF has none: B_ii(home) / 0.2 s
+    np.testing.assert_array_equal(derived.safe_damping,
+                                  np.diag(panda.mass_matrix(panda.home)) / 0.2)
+    assert np.all(derived.safe_damping > 0.0)
     with pytest.raises(ParameterValueError, match='initial_positions must have 7 values'):
         for_robot(simulator_settings({'initial_positions': [0.0, -0.15, 0.0],
                                       'safe_damping': [1.0]}), panda)

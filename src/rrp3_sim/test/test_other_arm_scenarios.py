@@ -92,3 +92,24 @@ def test_the_scenario_is_sound_for_its_arm_and_its_run_meets_theory(name, tmp_pa
         assert np.linalg.norm(m['force']['steady_measured']) > 5.0
     else:
         assert np.max(np.abs(robot.ee_position(q[-1]) - x_d)[axes]) < 1e-3
+
+
+def test_the_readme_three_line_scenario_runs_on_a_urdf(tmp_path):
+    """README, "Your own arm, in three lines": its YAML block, with the Panda's
+    URDF copied in as my_arm.urdf and its tip for tool0, loads and reaches its
+    target in fast mode."""
+    import re
+    from pathlib import Path
+    readme = (Path(__file__).resolve().parents[3] / 'README.md').read_text()
+    part = readme.split('### Your own arm, in three lines', 1)[1]
+    block = re.search(r'```yaml\n(.*?)```', part, re.S).group(1)
+    assert len(block.strip().splitlines()) == 3, block
+    panda = load_robot('package://rrp3_description/urdf/panda.urdf')
+    (tmp_path / 'my_arm.urdf').write_text(Path(panda.params.source).read_text())
+    (tmp_path / 'my_arm.yaml').write_text(block.replace('tool0', 'panda_link8'))
+    sc = load_scenario(tmp_path / 'my_arm.yaml')
+    m = fast.run(sc, tmp_path / 'run', write_bag=False, figures=False)
+    assert m['status'] == 'ok', m['reason']
+    rows = m['theory']
+    assert rows and all('within tolerance' in r['agreement'] for r in rows), rows
+    assert np.max(np.abs(np.array(rows[0]['measured']) - sc.controller['x_desired'])) < 1e-3

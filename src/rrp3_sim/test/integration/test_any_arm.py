@@ -84,9 +84,9 @@ def test_the_nodes_refuse_a_per_joint_parameter_of_the_wrong_length_at_start(ros
             ('simulator', {'robot_description_file': PANDA, 'safe_damping': [1.0],
                            'initial_positions': [0.0, -0.15, 0.0]},
              [f'initial_positions must have 7 values (one per joint of panda: {joints}), got 3']),
-            ('simulator', {'robot_description_file': PANDA},
-             ['safe_damping must have 7 values', "3 values are the report arm's default: give "
-              'safe_damping for this arm']),
+            ('simulator', {'robot_description_file': PANDA, 'safe_damping': [1.0, 2.0]},
+             [f'safe_damping must have 7 values (one per joint of panda: {joints}) or 1 (for '
+              'every joint), got 2']),
             ('controller', {'robot_description_file': PANDA, 'kp': [1.0, 2.0],
                             'q_desired': [0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0]},
              [f'kp must have 7 values (one per joint of panda: {joints}) or 1 (for every '

@@ -38,7 +38,7 @@ def planar_yaml(tmp_path) -> str:
     """A planar 2R arm (links 0.4 m and 0.3 m, 1 kg each) moving in the base x-z
     plane: the report arm's YAML with its joints replaced (DH, Siciliano sec. 2.9.1)."""
     doc = yaml.safe_load(open(load_robot().params.source))
-    doc.pop('home')
+    doc.pop('home'), doc.pop('hold_damping')      # the packaged arm's: 3 values each
     doc['name'] = 'planar2r_test'
     doc['base_dh'] = {'a': 0.0, 'alpha': 'pi/2', 'd': 0.0, 'theta': 0.0}   # z0 horizontal
     doc['ee_dh'] = {'a': 0.0, 'alpha': 0.0, 'd': 0.0, 'theta': 0.0}
