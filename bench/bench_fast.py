@@ -2,9 +2,11 @@
 """Fast mode vs the lockstep ROS run, per shipped scenario; kernels vs Pinocchio.
 
     .venv/bin/python bench/bench_fast.py [--quick] [--duration S] [--skip-ros] [--keep DIR]
-                                         [--ros-repeats N]
+                                         [--ros-repeats N] [--other-arms | --scenario NAME ...]
 
-(a) For every shipped scenario, in one run and interleaved (fast, ROS, fast, ROS):
+(a) For every shipped scenario of the report (--other-arms: also the other
+    arms' scenarios, the planar 2R and the 7-joint Panda; --scenario NAME:
+    only those, by name or stem), in one run and interleaved (fast, ROS, fast, ROS):
     the lockstep ROS run (`rrp3_sim.experiment.run`: recorder, controller and
     simulator as three processes over Fast DDS, an isolated domain) and the
     fast mode (`rrp3_sim.fast.run`, one process). Steps/s of the ROS run =
@@ -54,11 +56,11 @@ def _steps(out: Path) -> int:
 
 
 def scenarios_table(tmp: Path, duration, skip_ros: bool, fast_repeats: int,
-                    ros_repeats: int) -> dict:
+                    ros_repeats: int, paths: list) -> dict:
     from rrp3_sim import experiment, fast
-    from rrp3_sim.scenario import load_scenario, shipped_scenarios
+    from rrp3_sim.scenario import load_scenario
     rows, out = [], {}
-    for path in shipped_scenarios():
+    for path in paths:
         src = path
         if duration is not None:
             doc = yaml.safe_load(path.read_text())
@@ -141,7 +143,14 @@ def main() -> int:
     ap.add_argument('--ros-repeats', type=int, default=2,
                     help='ROS runs per scenario, interleaved with the fast ones; the best '
                     'counts, as for the fast side (default 2)')
+    ap.add_argument('--other-arms', action='store_true',
+                    help="also the other arms' scenarios (planar 2R, Panda)")
+    ap.add_argument('--scenario', action='append', default=[], metavar='NAME',
+                    help='only this scenario (name or stem; repeatable)')
     args = ap.parse_args()
+    from rrp3_sim.scenario import find_scenario, other_arm_scenarios, shipped_scenarios
+    paths = ([find_scenario(s) for s in args.scenario] if args.scenario else
+             shipped_scenarios() + (other_arm_scenarios() if args.other_arms else []))
     banner('bench_fast: fast mode vs lockstep ROS; per-call dynamics vs Pinocchio')
     from rrp3_description import load_robot
     robot = load_robot()
@@ -155,7 +164,7 @@ def main() -> int:
     tmp = args.keep or Path(tempfile.mkdtemp(prefix='bench_fast_'))
     tmp.mkdir(parents=True, exist_ok=True)
     try:
-        res = scenarios_table(tmp, duration, args.skip_ros, 2, args.ros_repeats)
+        res = scenarios_table(tmp, duration, args.skip_ros, 2, args.ros_repeats, paths)
     finally:
         if args.keep is None:
             shutil.rmtree(tmp, ignore_errors=True)
