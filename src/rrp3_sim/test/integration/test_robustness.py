@@ -148,14 +148,21 @@ def test_realtime_bag_ends_at_the_signal_with_every_step_under_load(ros, tmp_pat
             stamps.setdefault(channel.topic, []).append(message.log_time)
     js = stamps[itf.qualify(itf.JOINT_STATES)]
     # Every state the simulator published from t = 0 on, up to the signal:
-    # nothing lost at the start, in the middle or at the tail. Its last state
-    # (after its last step) may come after the recorder's own signal: then it
-    # is counted as published after the stop, not written.
+    # nothing lost at the start, in the middle or at the tail. What the
+    # simulator published after the recorder's own signal is not written but
+    # counted (after_stop) while the recorder drains; the drain ends once
+    # every topic has reached the signal, so the simulator's very last state
+    # (after its last step) may come after the recorder closed: then that
+    # topic has reached the signal (after_stop >= 1) and only that one state
+    # is neither written nor counted.
     import json
-    after = json.loads((tmp_path / 's.json').read_text())['after_stop']
     assert js == [k * 1_000_000 for k in range(len(js))], (len(js), steps, js[:3], js[-3:])
+    after = json.loads((tmp_path / 's.json').read_text())['after_stop']
     for topic in map(itf.qualify, (itf.JOINT_STATES, itf.CLOCK, itf.WRENCH, itf.EE_POSE)):
-        assert len(stamps[topic]) + after[topic] == steps + 1, (topic, after, steps)
+        got = stamps[topic]
+        assert got == [k * 1_000_000 for k in range(len(got))], (topic, len(got), got[-3:])
+        missing = steps + 1 - len(got) - after[topic]
+        assert missing == 0 or (missing == 1 and after[topic] >= 1), (topic, after, steps)
         assert after[topic] <= 2, after     # its last state, and maybe the tail of the one before
     assert 'lag' in rec.output() and 'failed 0' in rec.output(), rec.output()[-2000:]
 
