@@ -198,7 +198,12 @@ def test_external_zero_effort_controller_conserves_energy(ros):
     probe.node.create_subscription(JointState, itf.JOINT_STATES, answer,
                                    QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
     q0 = [0.0, -0.28, -math.pi / 4]
-    ros.start('simulator', 'simulator', params={'mode': 'lockstep', 'initial_positions': q0})
+    # A lockstep_timeout far above the probe's worst answer time on a loaded
+    # machine: every step is the probe's zero effort, never the safe effort
+    # (a with-load run once saw the probe 1 s late, and gravity_hold's damping
+    # took 5e-4 of the energy).
+    ros.start('simulator', 'simulator', params={'mode': 'lockstep', 'initial_positions': q0,
+                                                'lockstep_timeout': 60.0})
     probe.wait_for(lambda: len(states) >= 5001, 90, '5 s of sim time')
     ms = states[:5001]
     stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in ms]
