@@ -58,7 +58,7 @@ from typing import Optional
 
 import numpy as np
 
-from rrp3_description import UnreachableError
+from rrp3_description import UnreachableError, damped_least_squares
 
 from rrp3_ros import validation as v
 from ..trajectory import Constant
@@ -180,9 +180,9 @@ def damping(J: np.ndarray) -> float:
 
 
 def damped_pinv(J: np.ndarray) -> np.ndarray:
-    """J^+ = J^T (J J^T + lambda^2 I)^-1 (n x k), lambda^2 = damping(J)."""
-    k = J.shape[0]
-    return np.linalg.solve(J @ J.T + damping(J) * np.eye(k), J).T
+    """J^+ = J^T (J J^T + lambda^2 I)^-1 (n x k), lambda^2 = damping(J): the
+    model library's damped least squares with the identity as right-hand side."""
+    return damped_least_squares(J, np.eye(J.shape[0]), math.sqrt(damping(J)))
 
 
 def dynamically_consistent_inverse(J: np.ndarray, B: np.ndarray) -> np.ndarray:
