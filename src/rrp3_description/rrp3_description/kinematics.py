@@ -21,7 +21,7 @@ from .chain import frames_flat
 from .errors import RepresentationSingularityError
 from .model import Model
 
-__all__ = ["fk", "frames", "ee_position", "jacobian", "jacobian_dot", "zyz", "zyz_T",
+__all__ = ["quaternion", "fk", "frames", "ee_position", "jacobian", "jacobian_dot", "zyz", "zyz_T",
            "analytical_jacobian", "analytical_jacobian_dot"]
 
 
@@ -132,3 +132,24 @@ def analytical_jacobian_dot(m: Model, q: Any, qd: Any) -> np.ndarray:
     Tdot = dT_df * rates[0] + dT_dt * rates[1]
     lower = -Ti @ Tdot @ Ti @ J[3:] + Ti @ Jd[3:]
     return np.vstack([Jd[:3], lower])
+
+
+def quaternion(T) -> tuple[float, float, float, float]:
+    """(x, y, z, w) of the rotation block of a pose T given row-major as a flat
+    sequence (T[0:4], T[4:8], T[8:12] its first three rows, as the fk kernel
+    returns it), by Shepperd's method."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = T[0], T[1], T[2], T[4], T[5], T[6], T[8], T[9], T[10]
+    tr = r00 + r11 + r22
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        w, x, y, z = 0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s
+    elif r00 > r11 and r00 > r22:
+        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
+        w, x, y, z = (r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s
+    elif r11 > r22:
+        s = 2.0 * math.sqrt(1.0 + r11 - r00 - r22)
+        w, x, y, z = (r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
+        w, x, y, z = (r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s
+    return float(x), float(y), float(z), float(w)

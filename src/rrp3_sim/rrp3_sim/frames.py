@@ -18,7 +18,7 @@ from typing import Sequence
 import numpy as np
 from rrp3_description.urdf import FRAME0_LINK, generate_urdf
 
-from .core import quaternion
+from rrp3_description.kinematics import quaternion
 
 __all__ = ['Transform', 'UrdfFrames']
 

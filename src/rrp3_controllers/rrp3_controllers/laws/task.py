@@ -59,6 +59,7 @@ from typing import Optional
 import numpy as np
 
 from rrp3_description import UnreachableError, damped_least_squares
+from rrp3_description.kinematics import quaternion as kin_quaternion
 
 from rrp3_ros import validation as v
 from ..trajectory import Constant
@@ -130,22 +131,11 @@ def joint_values(name: str, value, n: int) -> np.ndarray:
 
 def quaternion(R) -> np.ndarray:
     """The unit quaternion (eta, eps_x, eps_y, eps_z), eta >= 0, of a rotation
-    matrix (Siciliano eq. 2.30, the largest-pivot form for accuracy)."""
+    matrix (Siciliano eq. 2.30): the model library's Shepperd form
+    (rrp3_description.kinematics.quaternion, what /ee_pose carries), sign fixed."""
     R = np.asarray(R, dtype=float)
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    if tr > 0.0:
-        s = 2.0 * math.sqrt(1.0 + tr)
-        qv = [0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
-    else:
-        i = int(np.argmax([R[0, 0], R[1, 1], R[2, 2]]))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * math.sqrt(max(1.0 + R[i, i] - R[j, j] - R[k, k], 0.0))
-        qv = [0.0] * 4
-        qv[0] = (R[k, j] - R[j, k]) / s
-        qv[1 + i] = 0.25 * s
-        qv[1 + j] = (R[j, i] + R[i, j]) / s
-        qv[1 + k] = (R[k, i] + R[i, k]) / s
-    out = np.array(qv)
+    x, y, z, w = kin_quaternion((*R[0], 0.0, *R[1], 0.0, *R[2], 0.0))
+    out = np.array([w, x, y, z])
     return -out if out[0] < 0.0 else out
 
 
